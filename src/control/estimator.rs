@@ -1,0 +1,55 @@
+//! Estimation of the constraint tangent d from what the robot itself senses
+//! (section III.A: the "simple velocity filter" of the previous approach).
+
+use nalgebra::{Unit, Vector3};
+
+/// How d is obtained.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EstimatorKind {
+    /// d stays the initial direction.
+    Fixed,
+    /// The tool's translational velocity, low-pass filtered with `time_constant`
+    /// [s] and normalised; held while the filtered speed is below `min_speed` [m/s].
+    VelocityFilter { time_constant: f64, min_speed: f64 },
+}
+
+/// Mutable state of the tangent estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TangentEstimator {
+    kind: EstimatorKind,
+    direction: Unit<Vector3<f64>>,
+    filtered_velocity: Vector3<f64>,
+}
+
+impl TangentEstimator {
+    pub fn new(kind: EstimatorKind, initial: Unit<Vector3<f64>>) -> Self {
+        TangentEstimator {
+            kind,
+            direction: initial,
+            filtered_velocity: Vector3::zeros(),
+        }
+    }
+
+    /// Feeds one control period's tool velocity and returns the current estimate.
+    pub fn update(&mut self, tool_velocity: &Vector3<f64>, dt: f64) -> Unit<Vector3<f64>> {
+        if let EstimatorKind::VelocityFilter {
+            time_constant,
+            min_speed,
+        } = self.kind
+        {
+            // First-order low-pass, discretised exactly for a constant input over dt.
+            let alpha = 1.0 - (-dt / time_constant).exp();
+            self.filtered_velocity += (tool_velocity - self.filtered_velocity) * alpha;
+            let speed = self.filtered_velocity.norm();
+            if speed >= min_speed && speed > 0.0 && speed.is_finite() {
+                self.direction = Unit::new_unchecked(self.filtered_velocity / speed);
+            }
+        }
+        self.direction
+    }
+
+    /// The current estimate d.
+    pub fn direction(&self) -> Unit<Vector3<f64>> {
+        self.direction
+    }
+}

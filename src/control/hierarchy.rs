@@ -1,0 +1,151 @@
+//! Strict task priorities by successive null-space projection (paper eq. 8).
+//!
+//! The printed eq. 8 is damaged by OCR (the gain Lambda shows as A, and the
+//! projector is written in front of the pseudo-inverse). This is the standard
+//! recursive form it describes, with N_1 = I:
+//!
+//!   qd_v,i = qd_v,i-1 + (Â_i N_i)^+ (S_i^T Lambda_i sigma~_i - Â_i qd_v,i-1)
+//!   N_i+1  = N_i - (Â_i N_i)^+ (Â_i N_i)
+//!
+//! N_i is the orthogonal projector onto the kernel of the stacked Â_1 .. Â_i-1.
+//! The range of (Â_i N_i)^+ lies inside the range of N_i, so a task never changes
+//! Â_j qd_v of a task j above it.
+//!
+//! Pseudo-inverse near singularities: singular values of Â_i N_i below
+//! `truncation` (relative to the Frobenius norm of Â_i) are dropped,
+//! which keeps N_i an exact projector; above it, singular values smaller than
+//! `damping_onset` are damped with a variable factor (sigma / (sigma^2 + l^2),
+//! l^2 growing from 0 at the onset to `max_damping`^2 at zero), which bounds the
+//! joint rates a nearly singular task can ask for. Fixed sizes, no heap.
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+use crate::robot::{JointVector, NJ};
+
+/// An n x n joint-space matrix.
+pub type JointMatrix = SMatrix<f64, NJ, NJ>;
+
+/// Singular-value handling of the pseudo-inverse (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PinvSettings {
+    /// Relative singular value below which a direction is dropped.
+    pub truncation: f64,
+    /// Relative singular value below which damping sets in.
+    pub damping_onset: f64,
+    /// Relative damping at a singular value of zero.
+    pub max_damping: f64,
+}
+
+impl Default for PinvSettings {
+    fn default() -> Self {
+        PinvSettings {
+            truncation: 1e-6,
+            damping_onset: 1e-2,
+            max_damping: 1e-2,
+        }
+    }
+}
+
+impl PinvSettings {
+    /// The factor that replaces 1 / sigma for a singular value `sigma` of a task whose
+    /// unprojected Jacobian has largest singular value `scale`; `None` drops the direction.
+    pub fn inverse(&self, sigma: f64, scale: f64) -> Option<f64> {
+        if scale <= 0.0 || sigma <= self.truncation * scale {
+            return None;
+        }
+        let onset = self.damping_onset * scale;
+        if sigma >= onset {
+            return Some(1.0 / sigma);
+        }
+        let lambda = self.max_damping * scale;
+        let damping = lambda * lambda * (1.0 - (sigma / onset).powi(2));
+        Some(sigma / (sigma * sigma + damping))
+    }
+}
+
+/// Result of adding one priority level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelReport {
+    /// Rank the level received in the null space of the levels above.
+    pub rank: usize,
+    /// Norm of what the level asked for that the hierarchy could not give it:
+    /// || r_i - Â_i qd_v || after the level was added.
+    pub residual: f64,
+}
+
+/// Accumulates the hierarchy of eq. 8, one priority level at a time.
+#[derive(Clone, Copy, Debug)]
+pub struct PrioritySolver {
+    velocity: JointVector,
+    projector: JointMatrix,
+    settings: PinvSettings,
+}
+
+impl PrioritySolver {
+    /// qd_v,0 = 0 and N_1 = I.
+    pub fn new(settings: PinvSettings) -> Self {
+        PrioritySolver {
+            velocity: JointVector::zeros(),
+            projector: JointMatrix::identity(),
+            settings,
+        }
+    }
+
+    /// Adds a level below all levels added so far: `jacobian` is Â_i = S_i^T A_i
+    /// (m x n) and `rate` the desired task rate S_i^T Lambda_i sigma~_i (m).
+    ///
+    /// The SVD X = U Sigma V^T of X = Â_i N_i comes from the symmetric
+    /// eigendecomposition of its smaller Gram matrix (X X^T for m <= 3, else
+    /// X^T X), which is several times cheaper than a general SVD at these sizes.
+    pub fn push<const M: usize>(&mut self, jacobian: &SMatrix<f64, M, NJ>, rate: &SVector<f64, M>) -> LevelReport {
+        const { assert!(M <= NJ, "a task has at most n rows") };
+        let scale = jacobian.norm();
+        let projected = jacobian * self.projector;
+        let remaining = rate - jacobian * self.velocity;
+        let mut rank = 0;
+        let mut add = |v: SVector<f64, NJ>, step: f64, solver: &mut Self| {
+            solver.velocity += v * step;
+            solver.projector -= v * v.transpose();
+            rank += 1;
+        };
+        if M <= 3 {
+            let x = SMatrix::<f64, 3, NJ>::from_fn(|r, c| if r < M { projected[(r, c)] } else { 0.0 });
+            let e = Vector3::from_fn(|r, _| if r < M { remaining[r] } else { 0.0 });
+            let eigen = (x * x.transpose()).symmetric_eigen();
+            for k in 0..3 {
+                let sigma = eigen.eigenvalues[k].max(0.0).sqrt();
+                if let Some(inverse) = self.settings.inverse(sigma, scale) {
+                    let u = eigen.eigenvectors.column(k);
+                    let v = x.transpose() * u / sigma;
+                    add(v, inverse * u.dot(&e), self);
+                }
+            }
+        } else {
+            let eigen = (projected.transpose() * projected).symmetric_eigen();
+            for k in 0..NJ {
+                let sigma = eigen.eigenvalues[k].max(0.0).sqrt();
+                if let Some(inverse) = self.settings.inverse(sigma, scale) {
+                    let v = eigen.eigenvectors.column(k).into_owned();
+                    let u_dot_e = (projected * v).dot(&remaining) / sigma;
+                    add(v, inverse * u_dot_e, self);
+                }
+            }
+        }
+        // Keep N exactly symmetric against round-off.
+        self.projector = (self.projector + self.projector.transpose()) * 0.5;
+        LevelReport {
+            rank,
+            residual: (rate - jacobian * self.velocity).norm(),
+        }
+    }
+
+    /// The virtual joint velocity qd_v of all levels added so far.
+    pub fn velocity(&self) -> &JointVector {
+        &self.velocity
+    }
+
+    /// The projector N onto the null space of all levels added so far.
+    pub fn projector(&self) -> &JointMatrix {
+        &self.projector
+    }
+}

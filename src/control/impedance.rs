@@ -1,0 +1,48 @@
+//! The joint-impedance law of the robot's own controller (section II.B, eq. 4,
+//! plus damping and gravity compensation as on the KUKA LWR):
+//! tau = K (q_v - q) - D qd + g(q), clamped to the effort limits,
+//! with D_jj = 2 zeta sqrt(K_jj M_jj(q)).
+
+use nalgebra::Vector3;
+
+use crate::robot::{JointVector, RobotModel, forward_kinematics, gravity_torques, mass_matrix_diagonal};
+
+/// The immutable parameters of the impedance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointImpedance {
+    /// K [N m/rad].
+    pub stiffness: JointVector,
+    /// zeta: D_jj = 2 zeta sqrt(K_jj M_jj(q)).
+    pub damping_ratio: f64,
+    /// Gravity the compensation cancels [m/s^2].
+    pub gravity: Vector3<f64>,
+    /// |tau_j| is clamped to these [N m].
+    pub effort_limits: JointVector,
+}
+
+/// One evaluation of the law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpedanceTorque {
+    /// The commanded torque, after clamping.
+    pub torque: JointVector,
+    /// Which joints were clamped.
+    pub saturated: [bool; crate::robot::NJ],
+}
+
+impl JointImpedance {
+    /// tau = K (q_v - q) - D qd + g(q), clamped.
+    pub fn torque(&self, model: &RobotModel, q: &JointVector, qd: &JointVector, q_v: &JointVector) -> ImpedanceTorque {
+        let poses = forward_kinematics(model, q);
+        let inertia = mass_matrix_diagonal(model, &poses);
+        let damping = (self.stiffness.component_mul(&inertia)).map(f64::sqrt) * (2.0 * self.damping_ratio);
+        let raw = self.stiffness.component_mul(&(q_v - q)) - damping.component_mul(qd)
+            + gravity_torques(model, &poses, &self.gravity);
+        let mut saturated = [false; crate::robot::NJ];
+        let torque = JointVector::from_fn(|i, _| {
+            let limit = self.effort_limits[i];
+            saturated[i] = raw[i].abs() > limit;
+            raw[i].clamp(-limit, limit)
+        });
+        ImpedanceTorque { torque, saturated }
+    }
+}

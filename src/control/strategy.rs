@@ -1,0 +1,289 @@
+//! The constrained-manipulation strategies of section III: the hierarchical
+//! task stack of this paper (III.B-D) and the previous set-point generator
+//! with conflicting subtasks (III.A, eq. 9-11). Both share gains, the tangent
+//! estimator and the orientation goal, so that a comparison is fair.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
+
+use super::estimator::{EstimatorKind, TangentEstimator};
+use super::hierarchy::{PinvSettings, PrioritySolver};
+use super::task::{
+    Goal, Subspace, Task, TaskContext, TaskError, TaskType, pinv, rotation_about, rotational, translational,
+};
+use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
+use crate::robot::{JointVector, NJ, RobotModel, Vector6, rotation_between};
+
+/// Which set-point generator moves q_v.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StrategyKind {
+    /// q_v stays at the start pose: the passive baseline.
+    Hold,
+    /// This paper's task hierarchy (section III.B-D).
+    Hierarchical,
+    /// The previous approach, eq. 9-11.
+    Conflicting,
+}
+
+/// How the tool orientation is regulated (section III.C).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrientationMode {
+    /// Keep the start orientation.
+    Hold,
+    /// Keep the rotation about z_ee (task 2) and turn z_ee to follow -d (task 3, pulling).
+    Align,
+    /// As `Align`, but leave the rotation about y_ee free (caging grasp).
+    Caging,
+}
+
+/// The task for the remaining degrees of freedom (section III.D).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NullspaceMode {
+    /// Joint position task towards the middle of each joint's range.
+    JointCentering,
+    /// Joint torque task towards tau = 0.
+    TorqueMinimization,
+    None,
+}
+
+/// The immutable description of a constrained-manipulation controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrategyConfig {
+    pub kind: StrategyKind,
+    /// Control period Delta T [s].
+    pub dt: f64,
+    /// Joint stiffness K of the impedance the controller commands through [N m/rad].
+    pub stiffness: JointVector,
+    /// Exploration rate kappa [N/s].
+    pub kappa: f64,
+    pub orientation: OrientationMode,
+    /// Orientation gain Lambda_2, Lambda_3 (eq. 11: lambda) [1/s].
+    pub orientation_gain: f64,
+    pub nullspace: NullspaceMode,
+    /// Null-space task gain Lambda_4 [1/s].
+    pub nullspace_gain: f64,
+    pub estimator: EstimatorKind,
+    /// Initial (or fixed) estimate of the constraint tangent.
+    pub initial_direction: Unit<Vector3<f64>>,
+    pub pinv: PinvSettings,
+}
+
+/// Builds the controller a strategy names, starting at the configuration `q0`.
+pub fn build_controller(config: StrategyConfig, model: Arc<RobotModel>, q0: &JointVector) -> Box<dyn Controller> {
+    match config.kind {
+        StrategyKind::Hold => Box::new(HoldController {
+            diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
+        }),
+        StrategyKind::Hierarchical | StrategyKind::Conflicting => {
+            Box::new(ConstrainedManipulation::new(config, model, q0))
+        }
+    }
+}
+
+/// `hold`: q_v never moves.
+struct HoldController {
+    diagnostics: Diagnostics,
+}
+
+impl Controller for HoldController {
+    fn tick(&mut self, _measured: &Measurement, _q_v: &mut JointVector) -> Result<(), ControlError> {
+        Ok(())
+    }
+
+    fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+}
+
+/// Explores along the estimated tangent d with growing force (hierarchical or conflicting).
+pub struct ConstrainedManipulation {
+    config: StrategyConfig,
+    model: Arc<RobotModel>,
+    estimator: TangentEstimator,
+    /// Tool orientation at the start, sigma_init of section III.C.
+    initial_rotation: UnitQuaternion<f64>,
+    mid_range: JointVector,
+    diagnostics: Diagnostics,
+}
+
+impl ConstrainedManipulation {
+    pub fn new(config: StrategyConfig, model: Arc<RobotModel>, q0: &JointVector) -> Self {
+        let initial_rotation = crate::robot::forward_kinematics(&model, q0).tcp.rotation;
+        ConstrainedManipulation {
+            estimator: TangentEstimator::new(config.estimator, config.initial_direction),
+            mid_range: model.mid_range(),
+            diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
+            initial_rotation,
+            config,
+            model,
+        }
+    }
+
+    /// Section III.B-D: the levels of eq. 8 and the resulting qd_v.
+    fn hierarchical_rate(&mut self, ctx: &TaskContext, d: &Vector3<f64>) -> Result<JointVector, TaskError> {
+        let cfg = &self.config;
+        let mut stack = Stack {
+            solver: PrioritySolver::new(cfg.pinv),
+            diagnostics: &mut self.diagnostics,
+            count: 0,
+            ctx,
+        };
+
+        // Task 1 (eq. 12): wrench on the translational subspace,
+        // sigma_1d = d d^T f + Delta T kappa d, with Lambda_1 = 1 / Delta T so that one
+        // period moves f onto sigma_1d, as the exploration increment of eq. 10 does.
+        let f = ctx.force();
+        let f_d = d * d.dot(&f) + d * (cfg.dt * cfg.kappa);
+        let goal = Vector6::new(f_d.x, f_d.y, f_d.z, 0.0, 0.0, 0.0);
+        stack.push(Task::new(
+            TaskType::Wrench,
+            translational(),
+            1.0 / cfg.dt,
+            Goal::Value(goal),
+        )?);
+
+        // Tasks 2 (and 3): orientation in the null space of the force task.
+        let rotation = ctx.virtual_tcp.rotation;
+        let (x_ee, y_ee, z_ee) = (
+            rotation * Vector3::x(),
+            rotation * Vector3::y(),
+            rotation * Vector3::z(),
+        );
+        let gain = cfg.orientation_gain;
+        let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
+        if cfg.orientation == OrientationMode::Hold {
+            let goal = Goal::Pose(at(self.initial_rotation));
+            stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?);
+        } else {
+            // Task 2: S_2 = T_IR e_6, the rotation about z_ee stays the start's.
+            let goal = Goal::Pose(at(twist_reference(&self.initial_rotation, &z_ee)));
+            stack.push(Task::new(TaskType::CartesianPose, rotation_about([z_ee])?, gain, goal)?);
+            // Task 3: sigma_3d_dot = Lambda_3 S_3^T [0; -z_ee x d] (pulling).
+            let turn = -z_ee.cross(d) * gain;
+            let rate = Goal::Rate(Vector6::new(0.0, 0.0, 0.0, turn.x, turn.y, turn.z));
+            if cfg.orientation == OrientationMode::Align {
+                stack.push(Task::new(
+                    TaskType::CartesianPose,
+                    rotation_about([x_ee, y_ee])?,
+                    gain,
+                    rate,
+                )?);
+            } else {
+                stack.push(Task::new(TaskType::CartesianPose, rotation_about([x_ee])?, gain, rate)?);
+            }
+        }
+
+        // Task 4: the remaining degrees of freedom (section III.D), S = I_n.
+        let all_joints = Subspace::new(SMatrix::<f64, NJ, NJ>::identity())?;
+        match cfg.nullspace {
+            NullspaceMode::JointCentering => stack.push(Task::new(
+                TaskType::JointPosition,
+                all_joints,
+                cfg.nullspace_gain,
+                Goal::Value(self.mid_range),
+            )?),
+            NullspaceMode::TorqueMinimization => stack.push(Task::new(
+                TaskType::JointTorque,
+                all_joints,
+                cfg.nullspace_gain,
+                Goal::Value(JointVector::zeros()),
+            )?),
+            NullspaceMode::None => {}
+        }
+        stack.diagnostics.level_count = stack.count;
+        Ok(*stack.solver.velocity())
+    }
+
+    /// The orientation error sigma~ of eq. 11 for the configured goal, world frame.
+    fn orientation_error(&self, ctx: &TaskContext, d: &Vector3<f64>) -> Vector3<f64> {
+        let rotation = ctx.virtual_tcp.rotation;
+        let (x_ee, z_ee) = (rotation * Vector3::x(), rotation * Vector3::z());
+        match self.config.orientation {
+            OrientationMode::Hold => (self.initial_rotation * rotation.inverse()).scaled_axis(),
+            OrientationMode::Align | OrientationMode::Caging => {
+                let twist = (twist_reference(&self.initial_rotation, &z_ee) * rotation.inverse()).scaled_axis();
+                let turn = -z_ee.cross(d);
+                let turn = if self.config.orientation == OrientationMode::Align {
+                    turn
+                } else {
+                    x_ee * x_ee.dot(&turn)
+                };
+                z_ee * z_ee.dot(&twist) + turn
+            }
+        }
+    }
+
+    /// Eq. 9-11: q_v[i+1] = q[i] + d_q d_q^T (q_v[i] - q[i]) + dq_exp + dq_omega.
+    fn conflicting_update(&mut self, ctx: &TaskContext, d: &Vector3<f64>, q_v: &mut JointVector) {
+        let cfg = &self.config;
+        let exploration = Vector6::new(cfg.kappa * d.x, cfg.kappa * d.y, cfg.kappa * d.z, 0.0, 0.0, 0.0);
+        let dq_exp = (ctx.jacobian.transpose() * exploration).component_div(&cfg.stiffness) * cfg.dt;
+        let deviation = *q_v - ctx.q;
+        let projected = match dq_exp.try_normalize(1e-300) {
+            Some(d_q) => d_q * d_q.dot(&deviation),
+            None => deviation,
+        };
+        let sigma = self.orientation_error(ctx, d);
+        let rotation_rate = Vector6::new(0.0, 0.0, 0.0, sigma.x, sigma.y, sigma.z);
+        let dq_omega = pinv(&ctx.jacobian, &cfg.pinv) * rotation_rate * (cfg.orientation_gain * cfg.dt);
+        *q_v = ctx.q + projected + dq_exp + dq_omega;
+
+        let f = ctx.force();
+        let diag = &mut self.diagnostics;
+        diag.levels[0].error = (f - d * d.dot(&f)).norm();
+        diag.levels[1].error = sigma.norm();
+        diag.level_count = 2;
+    }
+}
+
+impl Controller for ConstrainedManipulation {
+    fn tick(&mut self, measured: &Measurement, q_v: &mut JointVector) -> Result<(), ControlError> {
+        let ctx = TaskContext::new(&self.model, &measured.q, q_v, &self.config.stiffness, &self.config.pinv);
+        let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
+        let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
+        self.diagnostics.direction = d;
+        self.diagnostics.force = ctx.force();
+        match self.config.kind {
+            StrategyKind::Conflicting => self.conflicting_update(&ctx, &d, q_v),
+            _ => {
+                let rate = self.hierarchical_rate(&ctx, &d)?;
+                *q_v += rate * self.config.dt;
+            }
+        }
+        Ok(())
+    }
+
+    fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+}
+
+/// Orientation whose rotation about z_ee is the start's: the start orientation
+/// carried along by the smallest rotation that takes its z axis onto `z`.
+fn twist_reference(initial: &UnitQuaternion<f64>, z: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let z_init = initial * Vector3::z();
+    UnitQuaternion::from_scaled_axis(rotation_between(&z_init, z)) * initial
+}
+
+/// The levels of one tick's hierarchy, with their diagnostics.
+struct Stack<'a> {
+    solver: PrioritySolver,
+    diagnostics: &'a mut Diagnostics,
+    count: usize,
+    ctx: &'a TaskContext,
+}
+
+impl Stack<'_> {
+    /// Adds `task` below the levels pushed so far.
+    fn push<const D: usize, const M: usize>(&mut self, task: Task<D, M>) {
+        let level = task.level(self.ctx);
+        let report = self.solver.push(&level.jacobian, &level.rate);
+        self.diagnostics.levels[self.count] = LevelDiagnostics {
+            error: level.error.norm(),
+            rank: report.rank,
+            residual: report.residual,
+        };
+        self.count += 1;
+    }
+}

@@ -1,0 +1,13 @@
+//! mechlab: a simulated KUKA LWR 4+ under joint-impedance control opening
+//! unknown constrained mechanisms (Lutscher & Cheng, hierarchical task
+//! specification for indirect-force-controlled robots).
+
+pub mod commands;
+pub mod control;
+pub mod error;
+pub mod robot;
+pub mod run;
+pub mod scene;
+pub mod setup;
+pub mod sim;
+pub mod trace;

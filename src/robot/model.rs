@@ -1,0 +1,229 @@
+//! The immutable description of a 7-joint serial arm and the algorithms that
+//! read it: forward kinematics, the geometric Jacobian at the tool point,
+//! gravity torques and the joint-space inertia. Plain functions of
+//! (model, configuration), f64 nalgebra only, no heap allocation.
+
+use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// Number of actuated joints of the arm (the LWR 4+ has seven).
+pub const NJ: usize = 7;
+
+/// A joint-space vector (angles, rates, torques, stiffnesses).
+pub type JointVector = SVector<f64, NJ>;
+/// A 6 x 7 geometric Jacobian: linear velocity rows first, then angular, world frame.
+pub type Jacobian = SMatrix<f64, 6, NJ>;
+/// A 6-vector twist or wrench: linear (force) part first.
+pub type Vector6 = SVector<f64, 6>;
+
+/// Mass properties of one link, in that link's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inertial {
+    /// Mass [kg].
+    pub mass: f64,
+    /// Centre of mass in the link frame [m].
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, link-frame axes [kg m^2].
+    pub inertia: Matrix3<f64>,
+}
+
+impl Inertial {
+    /// A link without mass.
+    pub fn massless() -> Self {
+        Inertial {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }
+    }
+}
+
+/// A primitive shape for display or collision, placed in its link's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    pub geometry: Geometry,
+    /// Pose of the shape in the link frame; cylinders and capsules run along its z axis.
+    pub origin: Isometry3<f64>,
+    /// RGBA colour in 0..1, if the URDF gives one.
+    pub color: Option<[f32; 4]>,
+}
+
+/// The primitive geometries mechlab understands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    Box { size: Vector3<f64> },
+    Cylinder { radius: f64, length: f64 },
+    Capsule { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+}
+
+/// A rigid link: mass properties and shapes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub inertial: Inertial,
+    pub visuals: Vec<Shape>,
+    pub collisions: Vec<Shape>,
+}
+
+/// A revolute joint: the child link's frame sits at `origin` in the parent's
+/// frame, rotated by q about `axis`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub origin: Isometry3<f64>,
+    pub axis: Unit<Vector3<f64>>,
+    pub lower: f64,
+    pub upper: f64,
+    /// Velocity limit [rad/s].
+    pub velocity: f64,
+    /// Effort (torque) limit [N m].
+    pub effort: f64,
+}
+
+/// A fixed-base serial arm with `NJ` revolute joints and a tool point.
+///
+/// `links[0]` is the fixed base, `links[i + 1]` the link moved by `joints[i]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotModel {
+    pub name: String,
+    /// Pose of the base link frame in the world.
+    pub base: Isometry3<f64>,
+    pub links: [Link; NJ + 1],
+    pub joints: [Joint; NJ],
+    /// Name of the tool-point link.
+    pub tcp_link: String,
+    /// Pose of the tool point in the last link's frame.
+    pub tcp_offset: Isometry3<f64>,
+}
+
+/// World poses of every link frame for one configuration (`poses[0]` is the base).
+#[derive(Clone, Copy, Debug)]
+pub struct LinkPoses {
+    pub links: [Isometry3<f64>; NJ + 1],
+    pub tcp: Isometry3<f64>,
+}
+
+impl LinkPoses {
+    /// World axis of joint `i`.
+    pub fn joint_axis(&self, model: &RobotModel, i: usize) -> Vector3<f64> {
+        self.links[i + 1].rotation * model.joints[i].axis.into_inner()
+    }
+
+    /// World position of joint `i`'s origin (a point on its axis).
+    pub fn joint_origin(&self, i: usize) -> Vector3<f64> {
+        self.links[i + 1].translation.vector
+    }
+
+    /// World centre of mass of link `i` (0 = base).
+    pub fn link_com(&self, model: &RobotModel, i: usize) -> Vector3<f64> {
+        self.links[i]
+            .transform_point(&model.links[i].inertial.com.into())
+            .coords
+    }
+}
+
+impl RobotModel {
+    /// Lower joint limits.
+    pub fn lower_limits(&self) -> JointVector {
+        JointVector::from_fn(|i, _| self.joints[i].lower)
+    }
+
+    /// Upper joint limits.
+    pub fn upper_limits(&self) -> JointVector {
+        JointVector::from_fn(|i, _| self.joints[i].upper)
+    }
+
+    /// Middle of each joint's range: the configuration farthest from the limits.
+    pub fn mid_range(&self) -> JointVector {
+        (self.lower_limits() + self.upper_limits()) * 0.5
+    }
+
+    /// Effort limits [N m].
+    pub fn effort_limits(&self) -> JointVector {
+        JointVector::from_fn(|i, _| self.joints[i].effort)
+    }
+
+    /// Velocity limits [rad/s].
+    pub fn velocity_limits(&self) -> JointVector {
+        JointVector::from_fn(|i, _| self.joints[i].velocity)
+    }
+
+    /// Whether every joint of `q` lies within its limits (with `margin` rad inside).
+    pub fn within_limits(&self, q: &JointVector, margin: f64) -> bool {
+        (0..NJ).all(|i| q[i] >= self.joints[i].lower + margin && q[i] <= self.joints[i].upper - margin)
+    }
+
+    /// Total mass of the moving links [kg].
+    pub fn moving_mass(&self) -> f64 {
+        self.links[1..].iter().map(|l| l.inertial.mass).sum()
+    }
+}
+
+/// Forward kinematics: world poses of all links and of the tool point.
+pub fn forward_kinematics(model: &RobotModel, q: &JointVector) -> LinkPoses {
+    let mut links = [model.base; NJ + 1];
+    for (i, joint) in model.joints.iter().enumerate() {
+        let rotation = UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+        links[i + 1] = links[i] * joint.origin * Isometry3::from_parts(Translation3::identity(), rotation);
+    }
+    LinkPoses {
+        links,
+        tcp: links[NJ] * model.tcp_offset,
+    }
+}
+
+/// Geometric Jacobian of the tool point, world frame, linear rows first:
+/// column i = [a_i x (p_tcp - p_i); a_i].
+pub fn tcp_jacobian(model: &RobotModel, poses: &LinkPoses) -> Jacobian {
+    point_jacobian(model, poses, NJ, &poses.tcp.translation.vector)
+}
+
+/// Geometric Jacobian of a point fixed to link `link` (1..=NJ), world frame.
+pub fn point_jacobian(model: &RobotModel, poses: &LinkPoses, link: usize, point: &Vector3<f64>) -> Jacobian {
+    let mut jac = Jacobian::zeros();
+    for i in 0..link {
+        let axis = poses.joint_axis(model, i);
+        let lever = point - poses.joint_origin(i);
+        jac.fixed_view_mut::<3, 1>(0, i).copy_from(&axis.cross(&lever));
+        jac.fixed_view_mut::<3, 1>(3, i).copy_from(&axis);
+    }
+    jac
+}
+
+/// Joint torques that hold the arm still against `gravity` (the generalized
+/// gravity force G(q) of M qdd + C qd + G = tau).
+pub fn gravity_torques(model: &RobotModel, poses: &LinkPoses, gravity: &Vector3<f64>) -> JointVector {
+    // Backward pass: mass and first moment of the subtree moved by each joint.
+    let mut tau = JointVector::zeros();
+    let mut mass = 0.0;
+    let mut moment = Vector3::zeros(); // sum of m_i c_i
+    for i in (0..NJ).rev() {
+        let link = &model.links[i + 1];
+        mass += link.inertial.mass;
+        moment += link.inertial.mass * poses.link_com(model, i + 1);
+        let lever = moment - mass * poses.joint_origin(i);
+        tau[i] = -poses.joint_axis(model, i).dot(&lever.cross(gravity));
+    }
+    tau
+}
+
+/// Diagonal of the joint-space inertia matrix M(q): the inertia each joint
+/// sees with all other joints locked (composite rigid body about its axis).
+pub fn mass_matrix_diagonal(model: &RobotModel, poses: &LinkPoses) -> JointVector {
+    let mut diag = JointVector::zeros();
+    for j in 0..NJ {
+        let axis = poses.joint_axis(model, j);
+        let origin = poses.joint_origin(j);
+        let mut inertia = 0.0;
+        for i in (j + 1)..=NJ {
+            let inertial = &model.links[i].inertial;
+            let rotation = poses.links[i].rotation.to_rotation_matrix();
+            let world_inertia = rotation.matrix() * inertial.inertia * rotation.matrix().transpose();
+            let r = poses.link_com(model, i) - origin;
+            let r_perp = r - axis * axis.dot(&r);
+            inertia += axis.dot(&(world_inertia * axis)) + inertial.mass * r_perp.norm_squared();
+        }
+        diag[j] = inertia;
+    }
+    diag
+}

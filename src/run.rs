@@ -1,0 +1,401 @@
+//! The step loop: sense, tick the controller, apply the impedance torques,
+//! step the physics, update the metrics; and the summary of a run.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Vector3};
+use serde::Serialize;
+
+use crate::control::impedance::JointImpedance;
+use crate::control::strategy::{StrategyConfig, build_controller};
+use crate::control::task::transpose_pinv;
+use crate::control::{Controller, Diagnostics};
+use crate::robot::{JointVector, NJ, RobotModel, forward_kinematics, tcp_jacobian};
+use crate::scene::strategy_name;
+use crate::setup::Setup;
+use crate::sim::World;
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    Opened,
+    Timeout,
+    Aborted,
+    Diverged,
+}
+
+/// The `--json` summary of interface.md section 2.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub strategy: String,
+    pub outcome: Outcome,
+    pub abort_reason: Option<String>,
+    /// Final opening [m or rad].
+    pub opening: f64,
+    pub time_to_open: Option<f64>,
+    pub sim_time: f64,
+    pub steps: u64,
+    pub rms_f_perp_estimated: f64,
+    pub rms_f_perp_measured: f64,
+    pub peak_force_measured: f64,
+    pub wall_time_s: f64,
+}
+
+/// Something worth telling in the event log.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    StartPose,
+    LatchReleased { opening: f64 },
+    Opened { opening: f64 },
+    Timeout,
+    Aborted(String),
+    Diverged(String),
+}
+
+impl std::fmt::Display for Event {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Event::StartPose => write!(f, "start pose reached: tool point on the handle, grasp closed"),
+            Event::LatchReleased { opening } => write!(f, "latch released at opening {opening:.4}"),
+            Event::Opened { opening } => write!(f, "opened: reached {opening:.4}"),
+            Event::Timeout => write!(f, "timeout: the time budget ran out before the mechanism opened"),
+            Event::Aborted(reason) => write!(f, "aborted: {reason}"),
+            Event::Diverged(reason) => write!(f, "diverged: {reason}"),
+        }
+    }
+}
+
+/// Everything known about one control step (row `step` of the trace).
+#[derive(Clone, Copy, Debug)]
+pub struct StepSample {
+    pub step: u64,
+    /// Time at the start of the step [s].
+    pub t: f64,
+    pub q: JointVector,
+    pub q_v: JointVector,
+    pub qd: JointVector,
+    /// Commanded joint torque including gravity compensation.
+    pub tau: JointVector,
+    pub tcp: Isometry3<f64>,
+    /// (J^T)^+ K (q_v - q), translational part (what the robot estimates).
+    pub f_est: Vector3<f64>,
+    /// Force on the handle from the grasp constraint over this step (ground truth).
+    pub f_meas: Vector3<f64>,
+    /// Current tangent estimate d.
+    pub d: Vector3<f64>,
+    /// True constraint tangent.
+    pub tangent: Vector3<f64>,
+    pub mech_pos: f64,
+    pub mech_vel: f64,
+    pub f_perp_est: f64,
+    pub f_perp_meas: f64,
+    pub diagnostics: Diagnostics,
+}
+
+/// Receives what a run produces (trace, recording, progress).
+pub trait Observer {
+    fn start(&mut self, _setup: &Setup, _world: &World) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()>;
+    fn event(&mut self, _t: f64, _event: &Event) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// An observer that keeps nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn step(&mut self, _sample: &StepSample, _world: &World) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Forwards to several observers.
+pub struct Observers<'a>(pub Vec<&'a mut dyn Observer>);
+
+impl Observer for Observers<'_> {
+    fn start(&mut self, setup: &Setup, world: &World) -> std::io::Result<()> {
+        self.0.iter_mut().try_for_each(|o| o.start(setup, world))
+    }
+    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()> {
+        self.0.iter_mut().try_for_each(|o| o.step(sample, world))
+    }
+    fn event(&mut self, t: f64, event: &Event) -> std::io::Result<()> {
+        self.0.iter_mut().try_for_each(|o| o.event(t, event))
+    }
+    fn finish(&mut self, summary: &Summary) -> std::io::Result<()> {
+        self.0.iter_mut().try_for_each(|o| o.finish(summary))
+    }
+}
+
+/// How long a torque may stay at its limit before the safety stop [s].
+pub const SATURATION_LIMIT_S: f64 = 0.25;
+/// Joint rates beyond this multiple of the velocity limits count as divergence.
+pub const DIVERGENCE_RATE_FACTOR: f64 = 10.0;
+/// The mechanism counts as open within this of `stop.opening` [m or rad].
+pub const OPENING_TOLERANCE: f64 = 1e-4;
+
+/// The estimated tool force (J(q)^T)^+ K (q_v - q), translational part.
+pub fn estimated_force(
+    model: &RobotModel,
+    q: &JointVector,
+    q_v: &JointVector,
+    stiffness: &JointVector,
+) -> Vector3<f64> {
+    let poses = forward_kinematics(model, q);
+    let pinv = transpose_pinv(&tcp_jacobian(model, &poses), &Default::default());
+    (pinv * stiffness.component_mul(&(q_v - q)))
+        .fixed_rows::<3>(0)
+        .into_owned()
+}
+
+/// Magnitude of the part of `force` orthogonal to the unit `tangent`.
+pub fn perpendicular(force: &Vector3<f64>, tangent: &Vector3<f64>) -> f64 {
+    (force - tangent * tangent.dot(force)).norm()
+}
+
+/// The controller configuration a set-up scene describes.
+pub fn strategy_config(setup: &Setup) -> StrategyConfig {
+    let c = &setup.scene.controller;
+    StrategyConfig {
+        kind: c.strategy,
+        dt: setup.scene.sim.dt,
+        stiffness: setup.scene.robot.stiffness,
+        kappa: c.kappa,
+        orientation: c.orientation,
+        orientation_gain: c.orientation_gain,
+        nullspace: c.nullspace,
+        nullspace_gain: c.nullspace_gain,
+        estimator: c.estimator,
+        initial_direction: c.direction,
+        pinv: Default::default(),
+    }
+}
+
+/// A run in progress: the model/data split of one simulation.
+pub struct Run<'a> {
+    setup: &'a Setup,
+    world: World,
+    controller: Box<dyn Controller>,
+    impedance: JointImpedance,
+    q_v: JointVector,
+    step: u64,
+    sum_sq_est: f64,
+    sum_sq_meas: f64,
+    peak: f64,
+    saturated_steps: [u64; NJ],
+    latch_released: bool,
+}
+
+impl<'a> Run<'a> {
+    pub fn new(setup: &'a Setup) -> Self {
+        let scene = &setup.scene;
+        Run {
+            setup,
+            world: World::new(setup),
+            controller: build_controller(strategy_config(setup), setup.robot.clone(), &setup.q0),
+            impedance: JointImpedance {
+                stiffness: scene.robot.stiffness,
+                damping_ratio: scene.robot.damping_ratio,
+                gravity: scene.sim.gravity,
+                effort_limits: setup.robot.effort_limits(),
+            },
+            q_v: setup.q0,
+            step: 0,
+            sum_sq_est: 0.0,
+            sum_sq_meas: 0.0,
+            peak: 0.0,
+            saturated_steps: [0; NJ],
+            latch_released: scene.mechanism.latch.is_none(),
+        }
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// One control period. Returns the sample and, if the run ends here, why.
+    pub fn advance(&mut self) -> (StepSample, Option<(Outcome, Event)>) {
+        let dt = self.setup.scene.sim.dt;
+        let t = self.step as f64 * dt;
+        let model = &self.setup.robot;
+        let measured = self.world.measure();
+        let before = self.world.mechanism_state();
+        let tick = self.controller.tick(&measured, &mut self.q_v);
+        let command = self.impedance.torque(model, &measured.q, &measured.qd, &self.q_v);
+        self.world.step(&command.torque);
+        self.step += 1;
+        let f_meas = self.world.grasp_force();
+        let f_est = estimated_force(model, &measured.q, &self.q_v, &self.impedance.stiffness);
+        let sample = StepSample {
+            step: self.step - 1,
+            t,
+            q: measured.q,
+            q_v: self.q_v,
+            qd: measured.qd,
+            tau: command.torque,
+            tcp: forward_kinematics(model, &measured.q).tcp,
+            f_est,
+            f_meas,
+            d: self.controller.diagnostics().direction,
+            tangent: before.tangent,
+            mech_pos: before.position,
+            mech_vel: before.velocity,
+            f_perp_est: perpendicular(&f_est, &before.tangent),
+            f_perp_meas: perpendicular(&f_meas, &before.tangent),
+            diagnostics: *self.controller.diagnostics(),
+        };
+        self.sum_sq_est += sample.f_perp_est.powi(2);
+        self.sum_sq_meas += sample.f_perp_meas.powi(2);
+        let force = f_meas.norm();
+        if force.is_finite() {
+            self.peak = self.peak.max(force);
+        }
+        for (i, saturated) in command.saturated.iter().enumerate() {
+            self.saturated_steps[i] = if *saturated { self.saturated_steps[i] + 1 } else { 0 };
+        }
+        let end = self.check(&sample, tick.err().map(|e| e.to_string()));
+        (sample, end)
+    }
+
+    /// Whether the run ends after this step.
+    fn check(&mut self, sample: &StepSample, controller_error: Option<String>) -> Option<(Outcome, Event)> {
+        let scene = &self.setup.scene;
+        let model = &self.setup.robot;
+        let after = self.world.mechanism_state();
+        let t = self.step as f64 * scene.sim.dt;
+        if let Some(reason) = self.divergence(sample, after.position, after.velocity) {
+            return Some((Outcome::Diverged, Event::Diverged(reason)));
+        }
+        if let Some(error) = controller_error {
+            let reason = format!("controller: {error}");
+            return Some((Outcome::Aborted, Event::Aborted(reason)));
+        }
+        if after.position >= scene.stop.opening - OPENING_TOLERANCE {
+            return Some((
+                Outcome::Opened,
+                Event::Opened {
+                    opening: after.position,
+                },
+            ));
+        }
+        let force = sample.f_meas.norm();
+        if force > scene.stop.max_force {
+            let reason = format!(
+                "measured grasp force {force:.1} N exceeded stop.max_force = {} N",
+                scene.stop.max_force
+            );
+            return Some((Outcome::Aborted, Event::Aborted(reason)));
+        }
+        let limit_steps = (SATURATION_LIMIT_S / scene.sim.dt).ceil() as u64;
+        if let Some(i) = self.saturated_steps.iter().position(|&n| n >= limit_steps) {
+            let reason = format!(
+                "joint {} ({}) torque held at its limit of {} N m for {SATURATION_LIMIT_S} s",
+                i + 1,
+                model.joints[i].name,
+                model.joints[i].effort
+            );
+            return Some((Outcome::Aborted, Event::Aborted(reason)));
+        }
+        if t >= scene.sim.duration - 0.5 * scene.sim.dt {
+            return Some((Outcome::Timeout, Event::Timeout));
+        }
+        None
+    }
+
+    /// A reason if the state left what physics allows.
+    fn divergence(&self, sample: &StepSample, position: f64, velocity: f64) -> Option<String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let next = self.world.measure();
+        if self.world.quarantined() {
+            return Some("the physics engine disabled a body whose state became non-finite".into());
+        }
+        if !finite(next.q.as_slice()) || !finite(next.qd.as_slice()) || !finite(&[position, velocity]) {
+            return Some("the joint or mechanism state became non-finite".into());
+        }
+        if !finite(sample.q_v.as_slice()) || !finite(sample.tau.as_slice()) || !finite(sample.f_meas.as_slice()) {
+            return Some("the commanded configuration, torques or grasp force became non-finite".into());
+        }
+        let limits = self.setup.robot.velocity_limits();
+        if let Some(i) = (0..NJ).find(|&i| next.qd[i].abs() > DIVERGENCE_RATE_FACTOR * limits[i]) {
+            return Some(format!(
+                "joint {} turns at {:.1} rad/s, over {DIVERGENCE_RATE_FACTOR} times its velocity limit",
+                i + 1,
+                next.qd[i]
+            ));
+        }
+        None
+    }
+
+    /// Logs the latch's release once the mechanism has travelled past the catch.
+    fn latch_event(&mut self, position: f64) -> Option<Event> {
+        let latch = self.setup.scene.mechanism.latch?;
+        if !self.latch_released && position >= latch.engage {
+            self.latch_released = true;
+            return Some(Event::LatchReleased { opening: position });
+        }
+        None
+    }
+
+    /// The summary after `self.step` steps.
+    pub fn summary(&self, outcome: Outcome, abort_reason: Option<String>, wall: f64) -> Summary {
+        let scene = &self.setup.scene;
+        let steps = self.step.max(1) as f64;
+        let sim_time = self.step as f64 * scene.sim.dt;
+        Summary {
+            scene: scene.name.clone(),
+            strategy: strategy_name(scene.controller.strategy).to_string(),
+            outcome,
+            abort_reason,
+            opening: self.world.mechanism_state().position,
+            time_to_open: (outcome == Outcome::Opened).then_some(sim_time),
+            sim_time,
+            steps: self.step,
+            rms_f_perp_estimated: (self.sum_sq_est / steps).sqrt(),
+            rms_f_perp_measured: (self.sum_sq_meas / steps).sqrt(),
+            peak_force_measured: self.peak,
+            wall_time_s: wall,
+        }
+    }
+}
+
+/// Runs a set-up scene to its end. `interrupt`, when set, stops the run cleanly
+/// (outcome `aborted`, reason "interrupted").
+pub fn run(setup: &Setup, observer: &mut dyn Observer, interrupt: Option<&AtomicBool>) -> std::io::Result<Summary> {
+    let started = Instant::now();
+    let mut run = Run::new(setup);
+    observer.start(setup, run.world())?;
+    observer.event(0.0, &Event::StartPose)?;
+    let (outcome, reason) = loop {
+        let (sample, end) = run.advance();
+        observer.step(&sample, run.world())?;
+        let t = run.step as f64 * setup.scene.sim.dt;
+        if let Some(event) = run.latch_event(run.world().mechanism_state().position) {
+            observer.event(t, &event)?;
+        }
+        if let Some((outcome, event)) = end {
+            observer.event(t, &event)?;
+            let reason = match event {
+                Event::Aborted(r) | Event::Diverged(r) => Some(r),
+                _ => None,
+            };
+            break (outcome, reason);
+        }
+        if interrupt.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+            let reason = "interrupted by the user".to_string();
+            observer.event(t, &Event::Aborted(reason.clone()))?;
+            break (Outcome::Aborted, Some(reason));
+        }
+    };
+    let summary = run.summary(outcome, reason, started.elapsed().as_secs_f64());
+    observer.finish(&summary)?;
+    Ok(summary)
+}

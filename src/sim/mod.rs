@@ -1,0 +1,389 @@
+//! The physical world in Rapier: the arm as a multibody, the mechanism as a
+//! one-joint multibody on a fixed frame (with limits, dry friction, viscous
+//! damping, return spring and latch), and the grasp as an impulse joint that
+//! closes the loop. Also what is sensed: joint state for the robot, ground
+//! truth (grasp force, mechanism state, true tangent) for metrics only.
+//!
+//! Rapier works in f32 with glam types; everything here converts at the boundary.
+
+use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+use rapier3d::prelude::*;
+
+use crate::control::Measurement;
+use crate::robot::{JointVector, NJ, forward_kinematics};
+use crate::scene::{GraspKind, Latch, MechanismKind};
+use crate::setup::Setup;
+
+type RVector = rapier3d::math::Vector;
+type RPose = rapier3d::math::Pose;
+type RRotation = rapier3d::math::Rotation;
+
+fn to_rvector(v: &Vector3<f64>) -> RVector {
+    RVector::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+fn from_rvector(v: RVector) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+fn to_rrotation(q: &UnitQuaternion<f64>) -> RRotation {
+    RRotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize()
+}
+
+fn to_rpose(iso: &Isometry3<f64>) -> RPose {
+    RPose::from_parts(to_rvector(&iso.translation.vector), to_rrotation(&iso.rotation))
+}
+
+/// A Rapier pose as an f64 isometry.
+pub fn from_rpose(pose: &RPose) -> Isometry3<f64> {
+    let r = pose.rotation;
+    Isometry3::from_parts(
+        Translation3::from(from_rvector(pose.translation)),
+        UnitQuaternion::new_normalize(Quaternion::new(r.w as f64, r.x as f64, r.y as f64, r.z as f64)),
+    )
+}
+
+fn to_rmatrix(m: &Matrix3<f64>) -> rapier3d::math::Matrix {
+    rapier3d::math::Matrix::from_cols(
+        to_rvector(&m.column(0).into_owned()),
+        to_rvector(&m.column(1).into_owned()),
+        to_rvector(&m.column(2).into_owned()),
+    )
+}
+
+/// The rotation that takes the x axis onto `axis` (Rapier joints move along or about their frame's x).
+fn x_onto(axis: &Unit<Vector3<f64>>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_scaled_axis(crate::robot::rotation_between(&Vector3::x(), axis))
+}
+
+/// The mechanism as the simulator knows it (ground truth: metrics and logs only).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MechanismState {
+    /// Opening [m or rad] and its rate.
+    pub position: f64,
+    pub velocity: f64,
+    /// Unit direction the handle moves in when opening.
+    pub tangent: Vector3<f64>,
+    /// Handle point, world frame.
+    pub handle: Vector3<f64>,
+}
+
+/// How the mechanism's joint coordinate is stored in its multibody.
+#[derive(Clone, Copy, Debug)]
+struct MechanismJoint {
+    handle: MultibodyJointHandle,
+    body: RigidBodyHandle,
+    /// Index into the joint's spatial coordinates: 0 (linear x) or 3 (angular x).
+    coordinate: usize,
+    /// Handle point in the moving body's frame.
+    handle_local: Vector3<f64>,
+    /// Opening direction or hinge axis, world frame.
+    axis: Vector3<f64>,
+    /// Hinge point (revolute).
+    hinge: Option<Vector3<f64>>,
+}
+
+/// The mutable physical state of a run and the handles into it.
+pub struct World {
+    physics: PhysicsWorld,
+    links: [RigidBodyHandle; NJ + 1],
+    joints: [MultibodyJointHandle; NJ],
+    /// Joint axes in their child link's frame.
+    joint_axes: [RVector; NJ],
+    mechanism: MechanismJoint,
+    latch: Option<Latch>,
+    grasp: ImpulseJointHandle,
+    compliant_grasp: bool,
+    dt: f64,
+}
+
+impl World {
+    /// Builds the world of a set-up scene with the arm at its start pose and the grasp closed.
+    pub fn new(setup: &Setup) -> World {
+        let scene = &setup.scene;
+        let robot = &setup.robot;
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = to_rvector(&scene.sim.gravity);
+        physics.integration_parameters.dt = scene.sim.dt as f32;
+        physics.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
+
+        // The arm: a fixed base and NJ dynamic links, placed at the start pose.
+        let poses = forward_kinematics(robot, &setup.q0);
+        let base = physics.insert_body(RigidBodyBuilder::fixed().pose(to_rpose(&poses.links[0])));
+        let mut links = [base; NJ + 1];
+        for (link, (pose, description)) in links.iter_mut().zip(poses.links.iter().zip(&robot.links)).skip(1) {
+            let inertial = &description.inertial;
+            let mass = MassProperties::with_inertia_matrix(
+                to_rvector(&inertial.com),
+                inertial.mass as f32,
+                to_rmatrix(&inertial.inertia),
+            );
+            *link = physics.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(to_rpose(pose))
+                    .additional_mass_properties(mass)
+                    .can_sleep(false),
+            );
+        }
+        let mut joints = Vec::with_capacity(NJ);
+        let mut joint_axes = [RVector::X; NJ];
+        for (i, joint) in robot.joints.iter().enumerate() {
+            let align = x_onto(&joint.axis);
+            let frame1 = joint.origin * Isometry3::from_parts(Translation3::identity(), align);
+            let frame2 = Isometry3::from_parts(Translation3::identity(), align);
+            let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(to_rpose(&frame1))
+                .local_frame2(to_rpose(&frame2))
+                .limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32])
+                .contacts_enabled(false);
+            let handle = physics
+                .insert_multibody_joint(links[i], links[i + 1], data)
+                .expect("a serial chain has no loop");
+            joints.push(handle);
+            joint_axes[i] = to_rvector(&joint.axis);
+        }
+        let joints: [MultibodyJointHandle; NJ] = joints.try_into().expect("NJ joints");
+        {
+            let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
+            arm.forward_kinematics(&physics.bodies, true);
+            let mut displacement = vec![0.0f32; arm.ndofs()];
+            for (i, &handle) in joints.iter().enumerate() {
+                let link_id = physics.multibody_joints.get(handle).expect("joint").1;
+                let (arm, _) = physics.multibody_joints.get(joints[0]).expect("arm multibody");
+                let dof = arm.link(link_id).expect("link").assembly_id();
+                displacement[dof] = setup.q0[i] as f32;
+            }
+            let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
+            arm.apply_displacements(&displacement);
+            // No hidden joint damping: the impedance law is the only damping.
+            arm.damping_mut().fill(0.0);
+            arm.forward_kinematics(&physics.bodies, true);
+            arm.update_rigid_bodies(&mut physics.bodies, true);
+        }
+
+        // The mechanism: a fixed frame and the moving part on one joint.
+        let m = &scene.mechanism;
+        let align = x_onto(&m.axis);
+        let (origin, com, inertia, mask, axis, coordinate, hinge) = match m.kind {
+            MechanismKind::Prismatic => (
+                m.handle,
+                Vector3::zeros(),
+                m.mass * 0.01,
+                JointAxesMask::LOCKED_PRISMATIC_AXES,
+                JointAxis::LinX,
+                0,
+                None,
+            ),
+            MechanismKind::Revolute { hinge } => {
+                // Closest point of the hinge line to the handle; the centre of mass lies halfway.
+                let a = m.axis.into_inner();
+                let on_axis = hinge + a * a.dot(&(m.handle - hinge));
+                let com = (m.handle - on_axis) * 0.5;
+                let about_com = (m.inertia - m.mass * com.norm_squared()).max(1e-6);
+                (
+                    on_axis,
+                    com,
+                    about_com,
+                    JointAxesMask::LOCKED_REVOLUTE_AXES,
+                    JointAxis::AngX,
+                    3,
+                    Some(on_axis),
+                )
+            }
+        };
+        let frame = physics.insert_body(RigidBodyBuilder::fixed());
+        let body = physics.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(to_rvector(&origin))
+                .additional_mass_properties(MassProperties::new(
+                    to_rvector(&com),
+                    m.mass as f32,
+                    RVector::splat(inertia as f32),
+                ))
+                .can_sleep(false),
+        );
+        let data = GenericJointBuilder::new(mask)
+            .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
+            .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
+            .limits(axis, [m.range[0] as f32, m.range[1] as f32])
+            .contacts_enabled(false);
+        let mechanism_joint = physics
+            .insert_multibody_joint(frame, body, data)
+            .expect("the mechanism joint has no loop");
+        {
+            let (mb, link_id) = physics.multibody_joints.get_mut(mechanism_joint).expect("mechanism");
+            mb.forward_kinematics(&physics.bodies, true);
+            let dof = mb.link(link_id).expect("link").assembly_id();
+            mb.damping_mut().fill(0.0);
+            mb.damping_mut()[dof] = m.damping as f32;
+            mb.frictions_mut()[dof] = m.friction as f32;
+            if let Some(link) = mb.link_mut(link_id) {
+                link.joint.set_spring(coordinate, m.spring as f32, 0.0);
+            }
+        }
+
+        // The grasp: tool point to handle, satisfied at the start.
+        let tcp = poses.tcp;
+        let handle_in_body = Isometry3::from_parts(Translation3::from(-origin), UnitQuaternion::identity()) * tcp;
+        let (frame1, frame2) = (to_rpose(&robot.tcp_offset), to_rpose(&handle_in_body));
+        let (grasp_data, compliant_grasp): (GenericJoint, bool) = match scene.grasp.kind {
+            GraspKind::Rigid => (
+                FixedJointBuilder::new()
+                    .local_frame1(frame1)
+                    .local_frame2(frame2)
+                    .contacts_enabled(false)
+                    .build()
+                    .into(),
+                false,
+            ),
+            GraspKind::Compliant {
+                linear_stiffness,
+                angular_stiffness,
+                linear_damping,
+                angular_damping,
+            } => {
+                let mut builder = GenericJointBuilder::new(JointAxesMask::empty())
+                    .local_frame1(frame1)
+                    .local_frame2(frame2)
+                    .contacts_enabled(false);
+                for (axes, k, c) in [
+                    (
+                        [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ],
+                        linear_stiffness,
+                        linear_damping,
+                    ),
+                    (
+                        [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ],
+                        angular_stiffness,
+                        angular_damping,
+                    ),
+                ] {
+                    for a in axes {
+                        builder = builder
+                            .motor_model(a, MotorModel::ForceBased)
+                            .motor_position(a, 0.0, k as f32, c as f32);
+                    }
+                }
+                (builder.build(), true)
+            }
+        };
+        let grasp = physics.impulse_joints.insert(links[NJ], body, grasp_data, true);
+
+        World {
+            physics,
+            links,
+            joints,
+            joint_axes,
+            mechanism: MechanismJoint {
+                handle: mechanism_joint,
+                body,
+                coordinate,
+                handle_local: m.handle - origin,
+                axis: m.axis.into_inner(),
+                hinge,
+            },
+            latch: m.latch,
+            grasp,
+            compliant_grasp,
+            dt: scene.sim.dt,
+        }
+    }
+
+    /// Joint angles and rates, as the robot's encoders report them.
+    pub fn measure(&self) -> Measurement {
+        let mut q = JointVector::zeros();
+        let mut qd = JointVector::zeros();
+        for (i, &handle) in self.joints.iter().enumerate() {
+            let (mb, link_id) = self.physics.multibody_joints.get(handle).expect("arm joint");
+            let link = mb.link(link_id).expect("arm link");
+            q[i] = link.joint().coords()[3] as f64;
+            qd[i] = mb.joint_velocity(link)[0] as f64;
+        }
+        Measurement { q, qd }
+    }
+
+    /// The mechanism's state (ground truth).
+    pub fn mechanism_state(&self) -> MechanismState {
+        let m = &self.mechanism;
+        let (mb, link_id) = self.physics.multibody_joints.get(m.handle).expect("mechanism joint");
+        let link = mb.link(link_id).expect("mechanism link");
+        let position = link.joint().coords()[m.coordinate] as f64;
+        let velocity = mb.joint_velocity(link)[0] as f64;
+        let body = from_rpose(self.physics.bodies[m.body].position());
+        let handle = body.transform_point(&m.handle_local.into()).coords;
+        let tangent = match m.hinge {
+            None => m.axis,
+            Some(hinge) => m.axis.cross(&(handle - hinge)).normalize(),
+        };
+        MechanismState {
+            position,
+            velocity,
+            tangent,
+            handle,
+        }
+    }
+
+    /// Force the robot exerted on the handle during the last step (ground truth).
+    /// The joint's impulses act on body 1 (the tool link) along its frame-1 axes,
+    /// over the last solver substep.
+    pub fn grasp_force(&self) -> Vector3<f64> {
+        let joint = self.physics.impulse_joints.get(self.grasp).expect("grasp joint");
+        let impulse = if self.compliant_grasp {
+            let m = &joint.data.motors;
+            RVector::new(m[0].impulse, m[1].impulse, m[2].impulse)
+        } else {
+            RVector::new(joint.impulses[0], joint.impulses[1], joint.impulses[2])
+        };
+        let tool = self.physics.bodies[self.links[NJ]].position();
+        let frame1 = tool.rotation * joint.data.local_frame1.rotation;
+        let substep = self.dt / self.physics.integration_parameters.num_solver_iterations as f64;
+        -from_rvector(frame1 * impulse) / substep
+    }
+
+    /// World poses of the base and every link, as simulated.
+    pub fn link_poses(&self) -> [Isometry3<f64>; NJ + 1] {
+        self.links.map(|h| from_rpose(self.physics.bodies[h].position()))
+    }
+
+    /// World pose of the mechanism's moving part (origin on the hinge or at the closed handle).
+    pub fn mechanism_pose(&self) -> Isometry3<f64> {
+        from_rpose(self.physics.bodies[self.mechanism.body].position())
+    }
+
+    /// Whether Rapier disabled a body whose state went non-finite.
+    pub fn quarantined(&self) -> bool {
+        !self.physics.quarantine().bodies().is_empty()
+    }
+
+    /// Applies joint torques `tau` (and the latch force) for one period and steps the physics.
+    pub fn step(&mut self, tau: &JointVector) {
+        let bodies = &mut self.physics.bodies;
+        for &h in &self.links {
+            bodies[h].reset_forces(false);
+            bodies[h].reset_torques(false);
+        }
+        // A joint torque is an equal and opposite pair of body torques about the joint axis.
+        for i in 0..NJ {
+            let axis = *bodies[self.links[i + 1]].rotation() * self.joint_axes[i];
+            let torque = axis * tau[i] as f32;
+            bodies[self.links[i + 1]].add_torque(torque, false);
+            bodies[self.links[i]].add_torque(-torque, false);
+        }
+        let m = self.mechanism;
+        let body = &mut bodies[m.body];
+        body.reset_forces(false);
+        body.reset_torques(false);
+        if let Some(latch) = self.latch {
+            let (mb, link_id) = self.physics.multibody_joints.get(m.handle).expect("mechanism joint");
+            let x = mb.link(link_id).expect("mechanism link").joint().coords()[m.coordinate] as f64;
+            let generalized = to_rvector(&(m.axis * latch.force(x)));
+            let body = &mut self.physics.bodies[m.body];
+            if m.hinge.is_some() {
+                body.add_torque(generalized, false);
+            } else {
+                body.add_force(generalized, false);
+            }
+        }
+        self.physics.step();
+    }
+}
