@@ -196,12 +196,19 @@ pub struct Run<'a> {
 }
 
 impl<'a> Run<'a> {
+    /// A run of the scene's own strategy.
     pub fn new(setup: &'a Setup) -> Self {
+        let controller = build_controller(strategy_config(setup), setup.robot.clone(), &setup.q0);
+        Run::with_controller(setup, controller)
+    }
+
+    /// A run in which `controller` moves q_v instead of the scene's strategy.
+    pub fn with_controller(setup: &'a Setup, controller: Box<dyn Controller>) -> Self {
         let scene = &setup.scene;
         Run {
             setup,
             world: World::new(setup),
-            controller: build_controller(strategy_config(setup), setup.robot.clone(), &setup.q0),
+            controller,
             impedance: JointImpedance {
                 stiffness: scene.robot.stiffness,
                 damping_ratio: scene.robot.damping_ratio,
@@ -220,6 +227,15 @@ impl<'a> Run<'a> {
 
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// The virtual configuration q_v commanded now.
+    pub fn q_v(&self) -> &JointVector {
+        &self.q_v
     }
 
     /// One control period. Returns the sample and, if the run ends here, why.

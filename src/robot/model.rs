@@ -210,20 +210,22 @@ pub fn gravity_torques(model: &RobotModel, poses: &LinkPoses, gravity: &Vector3<
 /// Diagonal of the joint-space inertia matrix M(q): the inertia each joint
 /// sees with all other joints locked (composite rigid body about its axis).
 pub fn mass_matrix_diagonal(model: &RobotModel, poses: &LinkPoses) -> JointVector {
-    let mut diag = JointVector::zeros();
-    for j in 0..NJ {
+    let mut world_inertia = [Matrix3::zeros(); NJ + 1];
+    let mut com = [Vector3::zeros(); NJ + 1];
+    for i in 1..=NJ {
+        let rotation = poses.links[i].rotation.to_rotation_matrix();
+        world_inertia[i] = rotation.matrix() * model.links[i].inertial.inertia * rotation.matrix().transpose();
+        com[i] = poses.link_com(model, i);
+    }
+    JointVector::from_fn(|j, _| {
         let axis = poses.joint_axis(model, j);
         let origin = poses.joint_origin(j);
-        let mut inertia = 0.0;
-        for i in (j + 1)..=NJ {
-            let inertial = &model.links[i].inertial;
-            let rotation = poses.links[i].rotation.to_rotation_matrix();
-            let world_inertia = rotation.matrix() * inertial.inertia * rotation.matrix().transpose();
-            let r = poses.link_com(model, i) - origin;
-            let r_perp = r - axis * axis.dot(&r);
-            inertia += axis.dot(&(world_inertia * axis)) + inertial.mass * r_perp.norm_squared();
-        }
-        diag[j] = inertia;
-    }
-    diag
+        ((j + 1)..=NJ)
+            .map(|i| {
+                let r = com[i] - origin;
+                let r_perp = r - axis * axis.dot(&r);
+                axis.dot(&(world_inertia[i] * axis)) + model.links[i].inertial.mass * r_perp.norm_squared()
+            })
+            .sum()
+    })
 }

@@ -327,7 +327,9 @@ impl World {
     /// The joint's impulses act on body 1 (the tool link) along its frame-1 axes,
     /// over the last solver substep.
     pub fn grasp_force(&self) -> Vector3<f64> {
-        let joint = self.physics.impulse_joints.get(self.grasp).expect("grasp joint");
+        let Some(joint) = self.physics.impulse_joints.get(self.grasp) else {
+            return Vector3::zeros();
+        };
         let impulse = if self.compliant_grasp {
             let m = &joint.data.motors;
             RVector::new(m[0].impulse, m[1].impulse, m[2].impulse)
@@ -348,6 +350,11 @@ impl World {
     /// World pose of the mechanism's moving part (origin on the hinge or at the closed handle).
     pub fn mechanism_pose(&self) -> Isometry3<f64> {
         from_rpose(self.physics.bodies[self.mechanism.body].position())
+    }
+
+    /// Opens the grasp: the arm and the mechanism move apart from now on.
+    pub fn release_grasp(&mut self) {
+        self.physics.impulse_joints.remove(self.grasp, true);
     }
 
     /// Whether Rapier disabled a body whose state went non-finite.

@@ -1,0 +1,95 @@
+//! The per-tick robot-side code allocates nothing: controller ticks (both
+//! strategies), the impedance law and the sensing of the simulated world.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+use mechlab::commands::prepare;
+use mechlab::control::Measurement;
+use mechlab::control::impedance::JointImpedance;
+use mechlab::control::strategy::build_controller;
+use mechlab::robot::JointVector;
+use mechlab::run::strategy_config;
+use mechlab::scene::Override;
+use mechlab::sim::World;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn ticks_impedance_and_sensing_allocate_nothing() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/door.toml");
+    for (strategy, orientation, nullspace) in [
+        ("hierarchical", "align", "joint_centering"),
+        ("hierarchical", "caging", "torque_minimization"),
+        ("hierarchical", "hold", "none"),
+        ("conflicting", "align", "none"),
+        ("hold", "align", "none"),
+    ] {
+        let sets: Vec<Override> = [
+            format!("controller.strategy={strategy}"),
+            format!("controller.orientation={orientation}"),
+            format!("controller.nullspace={nullspace}"),
+        ]
+        .iter()
+        .map(|s| Override::parse(s).unwrap())
+        .collect();
+        let setup = prepare(&scene, &sets).unwrap();
+        let mut controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
+        let measured = Measurement {
+            q: setup.q0 + JointVector::repeat(0.01),
+            qd: JointVector::repeat(0.05),
+        };
+        let mut q_v = setup.q0;
+        controller.tick(&measured, &mut q_v).unwrap();
+        let n = allocations_during(|| {
+            for _ in 0..100 {
+                controller.tick(&measured, &mut q_v).unwrap();
+            }
+        });
+        assert_eq!(
+            n, 0,
+            "{strategy}/{orientation}/{nullspace}: {n} allocations in 100 ticks"
+        );
+    }
+
+    let setup = prepare(&scene, &[]).unwrap();
+    let world = World::new(&setup);
+    let impedance = JointImpedance {
+        stiffness: setup.scene.robot.stiffness,
+        damping_ratio: setup.scene.robot.damping_ratio,
+        gravity: setup.scene.sim.gravity,
+        effort_limits: setup.robot.effort_limits(),
+    };
+    let n = allocations_during(|| {
+        for _ in 0..100 {
+            let m = world.measure();
+            std::hint::black_box((world.mechanism_state(), world.grasp_force()));
+            std::hint::black_box(impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
+        }
+    });
+    assert_eq!(n, 0, "sensing and impedance: {n} allocations in 100 steps");
+}
