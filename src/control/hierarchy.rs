@@ -40,8 +40,8 @@ impl Default for PinvSettings {
     fn default() -> Self {
         PinvSettings {
             truncation: 1e-6,
-            damping_onset: 1e-2,
-            max_damping: 1e-2,
+            damping_onset: 1e-3,
+            max_damping: 1e-3,
         }
     }
 }

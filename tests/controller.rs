@@ -1,0 +1,459 @@
+//! The hierarchical controller: strict priorities (eq. 8), task Jacobians of
+//! Table I, and the strategies on the bundled mechanisms.
+
+use std::path::Path;
+
+use mechlab::commands::prepare;
+use mechlab::control::hierarchy::{JointMatrix, PinvSettings, PrioritySolver};
+use mechlab::control::task::{
+    Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
+};
+use mechlab::robot::{JointVector, NJ, RobotModel, Vector6, forward_kinematics, robot_from_urdf};
+use mechlab::run::{Event, NoObserver, Observer, Outcome, Run, StepSample, Summary, run};
+use mechlab::scene::{BUNDLED_URDF, Override};
+use mechlab::setup::Setup;
+use mechlab::sim::World;
+use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
+
+fn model() -> RobotModel {
+    let urdf = urdf_rs::read_from_string(BUNDLED_URDF).unwrap();
+    robot_from_urdf(&urdf, "tcp", Isometry3::identity()).unwrap()
+}
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn symmetric(&mut self) -> f64 {
+        2.0 * self.uniform() - 1.0
+    }
+    fn configuration(&mut self, model: &RobotModel) -> JointVector {
+        let (lower, upper) = (model.lower_limits(), model.upper_limits());
+        JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (0.15 + 0.7 * self.uniform()))
+    }
+    fn vector<const M: usize>(&mut self) -> SVector<f64, M> {
+        SVector::from_fn(|_, _| self.symmetric())
+    }
+}
+
+/// A random task context: q and q_v near each other, as in control.
+fn context(model: &RobotModel, rng: &mut Lcg) -> TaskContext {
+    let q = rng.configuration(model);
+    let q_v = q + rng.vector::<NJ>() * 0.05;
+    let stiffness = JointVector::from_fn(|i, _| 40.0 + 20.0 * i as f64);
+    TaskContext::new(model, &q, &q_v, &stiffness, &PinvSettings::default())
+}
+
+/// The levels of the paper's stack (wrench, twist about z_ee, swing, joint centering) at `ctx`.
+fn levels(
+    model: &RobotModel,
+    ctx: &TaskContext,
+    rng: &mut Lcg,
+) -> (TaskLevel<3>, TaskLevel<1>, TaskLevel<2>, TaskLevel<7>) {
+    let r = ctx.virtual_tcp.rotation;
+    let (x, y, z) = (r * Vector3::x(), r * Vector3::y(), r * Vector3::z());
+    let force = Vector6::from_fn(|i, _| if i < 3 { 5.0 * rng.symmetric() } else { 0.0 });
+    let target = Isometry3::from_parts(
+        ctx.virtual_tcp.translation,
+        UnitQuaternion::from_scaled_axis(rng.vector::<3>() * 0.2) * r,
+    );
+    let turn = rng.vector::<6>();
+    (
+        Task::new(
+            TaskType::Wrench,
+            translational(),
+            1000.0,
+            Goal::Value(ctx.wrench + force),
+        )
+        .unwrap()
+        .level(ctx),
+        Task::new(
+            TaskType::CartesianPose,
+            rotation_about([z]).unwrap(),
+            1.0,
+            Goal::Pose(target),
+        )
+        .unwrap()
+        .level(ctx),
+        Task::new(
+            TaskType::CartesianPose,
+            rotation_about([x, y]).unwrap(),
+            1.0,
+            Goal::Rate(turn),
+        )
+        .unwrap()
+        .level(ctx),
+        Task::new(
+            TaskType::JointPosition,
+            Subspace::new(JointMatrix::identity()).unwrap(),
+            0.5,
+            Goal::Value(model.mid_range()),
+        )
+        .unwrap()
+        .level(ctx),
+    )
+}
+
+fn solve_prefix(l: &(TaskLevel<3>, TaskLevel<1>, TaskLevel<2>, TaskLevel<7>), count: usize) -> PrioritySolver {
+    let mut solver = PrioritySolver::new(PinvSettings::default());
+    solver.push(&l.0.jacobian, &l.0.rate);
+    if count > 1 {
+        solver.push(&l.1.jacobian, &l.1.rate);
+    }
+    if count > 2 {
+        solver.push(&l.2.jacobian, &l.2.rate);
+    }
+    if count > 3 {
+        solver.push(&l.3.jacobian, &l.3.rate);
+    }
+    solver
+}
+
+#[test]
+fn lower_tasks_never_change_what_higher_tasks_get() {
+    let model = model();
+    let mut rng = Lcg(42);
+    for _ in 0..50 {
+        let ctx = context(&model, &mut rng);
+        let l = levels(&model, &ctx, &mut rng);
+        let rows_of = |v: &JointVector| (l.0.jacobian * v, l.1.jacobian * v, l.2.jacobian * v);
+        // Adding the lower levels one by one.
+        let one = *solve_prefix(&l, 1).velocity();
+        let two = *solve_prefix(&l, 2).velocity();
+        let three = *solve_prefix(&l, 3).velocity();
+        let four = *solve_prefix(&l, 4).velocity();
+        let scale = |a: &SVector<f64, 3>| 1e-9 * (1.0 + a.norm());
+        for v in [two, three, four] {
+            assert!((l.0.jacobian * v - l.0.jacobian * one).norm() < scale(&(l.0.jacobian * one)));
+        }
+        for v in [three, four] {
+            assert!((rows_of(&v).1 - rows_of(&two).1).norm() < 1e-9);
+        }
+        assert!((rows_of(&four).2 - rows_of(&three).2).norm() < 1e-9);
+
+        // Changing the lowest level's goal and gain.
+        let mut changed = solve_prefix(&l, 3);
+        changed.push(&l.3.jacobian, &(rng.vector::<7>() * 10.0));
+        let v = *changed.velocity();
+        assert!((l.0.jacobian * v - l.0.jacobian * one).norm() < scale(&(l.0.jacobian * one)));
+        assert!((rows_of(&v).1 - rows_of(&two).1).norm() < 1e-9);
+        assert!((rows_of(&v).2 - rows_of(&three).2).norm() < 1e-9);
+
+        // Changing a middle level leaves the top level alone.
+        let mut middle = PrioritySolver::new(PinvSettings::default());
+        middle.push(&l.0.jacobian, &l.0.rate);
+        middle.push(&l.1.jacobian, &SVector::<f64, 1>::new(3.0));
+        middle.push(&l.3.jacobian, &l.3.rate);
+        let v = *middle.velocity();
+        assert!((l.0.jacobian * v - l.0.jacobian * one).norm() < scale(&(l.0.jacobian * one)));
+    }
+}
+
+#[test]
+fn compatible_tasks_are_all_met() {
+    let model = model();
+    let mut rng = Lcg(5);
+    let mut regular = 0;
+    for _ in 0..50 {
+        let ctx = context(&model, &mut rng);
+        let l = levels(&model, &ctx, &mut rng);
+        // 3 + 1 + 2 = 6 rows for 7 joints: compatible where their stack is well conditioned
+        // (away from the damped neighbourhood of singularities).
+        let mut stack = SMatrix::<f64, 6, NJ>::zeros();
+        stack
+            .fixed_rows_mut::<3>(0)
+            .copy_from(&(l.0.jacobian / l.0.jacobian.norm()));
+        stack.fixed_rows_mut::<1>(3).copy_from(&l.1.jacobian);
+        stack.fixed_rows_mut::<2>(4).copy_from(&l.2.jacobian);
+        if stack.singular_values().min() < 0.02 * stack.norm() {
+            continue;
+        }
+        regular += 1;
+        let solver = solve_prefix(&l, 3);
+        let v = solver.velocity();
+        assert!((l.0.jacobian * v - l.0.rate).norm() < 1e-9 * (1.0 + l.0.rate.norm()));
+        assert!((l.1.jacobian * v - l.1.rate).norm() < 1e-9 * (1.0 + l.1.rate.norm()));
+        assert!((l.2.jacobian * v - l.2.rate).norm() < 1e-9 * (1.0 + l.2.rate.norm()));
+    }
+    assert!(regular >= 30, "only {regular} of 50 random configurations were regular");
+}
+
+#[test]
+fn near_a_singularity_the_damped_inverse_bounds_the_rates() {
+    // A task whose two rows are almost parallel: the exact inverse would ask for 1e8 rad/s.
+    let mut a = SMatrix::<f64, 2, NJ>::zeros();
+    a[(0, 0)] = 1.0;
+    a[(1, 0)] = 1.0;
+    a[(1, 1)] = 1e-8;
+    let mut solver = PrioritySolver::new(PinvSettings::default());
+    let report = solver.push(&a, &SVector::<f64, 2>::new(0.0, 1.0));
+    assert!(solver.velocity().norm() < 1e4, "rates {}", solver.velocity().norm());
+    assert!(report.rank <= 1, "a direction of relative size 1e-8 was kept");
+}
+
+#[test]
+fn null_space_projector_is_symmetric_idempotent_and_annihilates_higher_tasks() {
+    let model = model();
+    let mut rng = Lcg(9);
+    for _ in 0..50 {
+        let ctx = context(&model, &mut rng);
+        let l = levels(&model, &ctx, &mut rng);
+        for count in 1..=3 {
+            let solver = solve_prefix(&l, count);
+            let n = solver.projector();
+            assert!((n - n.transpose()).amax() < 1e-12);
+            assert!((n * n - n).amax() < 1e-10);
+            assert!((l.0.jacobian * n).amax() < 1e-9 * l.0.jacobian.amax());
+            if count > 1 {
+                assert!((l.1.jacobian * n).amax() < 1e-9);
+            }
+            if count > 2 {
+                assert!((l.2.jacobian * n).amax() < 1e-9);
+            }
+            // Rank: 7 - (3, 4, 6) directions remain.
+            let remaining = [4.0, 3.0, 1.0][count - 1];
+            assert!(
+                (n.trace() - remaining).abs() < 1e-9,
+                "trace {} for {count} levels",
+                n.trace()
+            );
+        }
+    }
+}
+
+/// Central differences of sigma(q_v) for a task at fixed q.
+fn numeric_jacobian<const D: usize, const M: usize>(
+    model: &RobotModel,
+    task: &Task<D, M>,
+    ctx: &TaskContext,
+) -> SMatrix<f64, D, NJ> {
+    let h = 1e-6;
+    let mut jac = SMatrix::<f64, D, NJ>::zeros();
+    for i in 0..NJ {
+        let shifted = |sign: f64| {
+            let mut q_v = ctx.q_v;
+            q_v[i] += sign * h;
+            TaskContext::new(model, &ctx.q, &q_v, &ctx.stiffness, &PinvSettings::default())
+        };
+        let (plus, minus) = (shifted(1.0), shifted(-1.0));
+        let column = if task.kind == TaskType::CartesianPose {
+            // Orientation: the rotation vector of R(+h) R(-h)^T, as J maps to angular velocity.
+            let dp = plus.virtual_tcp.translation.vector - minus.virtual_tcp.translation.vector;
+            let dr = (plus.virtual_tcp.rotation * minus.virtual_tcp.rotation.inverse()).scaled_axis();
+            SVector::<f64, D>::from_fn(|r, _| if r < 3 { dp[r] } else { dr[r - 3] }) / (2.0 * h)
+        } else {
+            (task.variable_and_jacobian(&plus).0 - task.variable_and_jacobian(&minus).0) / (2.0 * h)
+        };
+        jac.set_column(i, &column);
+    }
+    jac
+}
+
+#[test]
+fn task_jacobians_match_finite_differences_of_their_variables() {
+    let model = model();
+    let mut rng = Lcg(17);
+    for _ in 0..20 {
+        let ctx = context(&model, &mut rng);
+        let joints = Subspace::new(JointMatrix::identity()).unwrap();
+        let full = Subspace::new(SMatrix::<f64, 6, 6>::identity()).unwrap();
+        let zero7 = Goal::Value(JointVector::zeros());
+        let zero6 = Goal::Value(Vector6::zeros());
+        let checks: [(f64, f64); 4] = [
+            {
+                let t = Task::new(TaskType::JointPosition, joints, 1.0, zero7).unwrap();
+                let (_, a) = t.variable_and_jacobian(&ctx);
+                ((a - numeric_jacobian(&model, &t, &ctx)).amax(), a.amax())
+            },
+            {
+                let t = Task::new(TaskType::JointTorque, joints, 1.0, zero7).unwrap();
+                let (_, a) = t.variable_and_jacobian(&ctx);
+                ((a - numeric_jacobian(&model, &t, &ctx)).amax(), a.amax())
+            },
+            {
+                let t = Task::new(TaskType::Wrench, full, 1.0, zero6).unwrap();
+                let (_, a) = t.variable_and_jacobian(&ctx);
+                ((a - numeric_jacobian(&model, &t, &ctx)).amax(), a.amax())
+            },
+            {
+                let t = Task::new(TaskType::CartesianPose, full, 1.0, zero6).unwrap();
+                let (_, a) = t.variable_and_jacobian(&ctx);
+                ((a - numeric_jacobian(&model, &t, &ctx)).amax(), a.amax())
+            },
+        ];
+        for (kind, (error, scale)) in ["joint position", "joint torque", "wrench", "pose"].iter().zip(checks) {
+            assert!(error < 1e-6 * scale.max(1.0), "{kind}: {error} off (scale {scale})");
+        }
+    }
+}
+
+#[test]
+fn subspaces_and_tasks_are_checked() {
+    let mut s = SMatrix::<f64, 6, 2>::zeros();
+    s[(3, 0)] = 1.0;
+    s[(3, 1)] = 1.0;
+    assert!(Subspace::new(s).is_err(), "parallel columns accepted");
+    assert!(
+        Subspace::new(SMatrix::<f64, 6, 1>::from_element(1.0)).is_err(),
+        "unnormalised column accepted"
+    );
+    let pose = Goal::Pose(Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::identity(),
+    ));
+    assert!(Task::new(TaskType::Wrench, rotational(), 1.0, pose).is_err());
+    assert!(
+        Task::new(
+            TaskType::CartesianPose,
+            rotational(),
+            -1.0,
+            Goal::Value(Vector6::zeros())
+        )
+        .is_err()
+    );
+    let joints = Subspace::new(SMatrix::<f64, 6, 6>::identity()).unwrap();
+    assert!(Task::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_err());
+}
+
+fn scene_setup(name: &str, sets: &[&str]) -> Setup {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    prepare(&path, &overrides).unwrap()
+}
+
+#[test]
+fn exploration_force_grows_at_kappa_until_the_drawer_moves() {
+    let s = scene_setup("drawer_vertical.toml", &["sim.duration=1.5"]);
+    let kappa = s.scene.controller.kappa;
+    let mut run = Run::new(&s);
+    let mut checked = 0;
+    let mut samples = Vec::new();
+    loop {
+        let (sample, end) = run.advance();
+        if sample.mech_pos > 1e-5 || sample.mech_vel > 1e-3 || end.is_some() {
+            break;
+        }
+        // The drawer rests on its stop; the pull along d grows at kappa.
+        let along = sample.f_est.dot(&sample.d);
+        let expected = kappa * (sample.t + s.scene.sim.dt);
+        assert!(
+            (along - expected).abs() < 0.05,
+            "t = {}: {along} N, expected {expected} N",
+            sample.t
+        );
+        samples.push((sample.t, along));
+        checked += 1;
+    }
+    let n = samples.len() as f64;
+    let (mean_t, mean_f) = samples.iter().fold((0.0, 0.0), |(a, b), (t, f)| (a + t / n, b + f / n));
+    let slope = samples.iter().map(|(t, f)| (t - mean_t) * (f - mean_f)).sum::<f64>()
+        / samples.iter().map(|(t, _)| (t - mean_t).powi(2)).sum::<f64>();
+    assert!(
+        (slope - kappa).abs() < 0.01 * kappa,
+        "the pull grew at {slope} N/s, not {kappa}"
+    );
+    // It lifts once the pull passes the weight (1.2 kg * 9.81 = 11.8 N).
+    let lift_time = checked as f64 * s.scene.sim.dt;
+    assert!((lift_time - 11.77 / kappa).abs() < 0.15, "lifted after {lift_time} s");
+}
+
+fn summary(name: &str, sets: &[&str]) -> Summary {
+    run(&scene_setup(name, sets), &mut NoObserver, None).unwrap()
+}
+
+#[test]
+fn hierarchical_lifts_the_vertical_drawer_with_less_erroneous_force_than_conflicting() {
+    let hierarchical = summary("drawer_vertical.toml", &["controller.strategy=hierarchical"]);
+    let conflicting = summary("drawer_vertical.toml", &["controller.strategy=conflicting"]);
+    assert_eq!(hierarchical.outcome, Outcome::Opened, "{hierarchical:?}");
+    assert!(hierarchical.opening >= 0.3 - 1e-3);
+    assert!(
+        hierarchical.rms_f_perp_estimated < conflicting.rms_f_perp_estimated,
+        "{hierarchical:?}\n{conflicting:?}"
+    );
+    assert!(
+        hierarchical.rms_f_perp_measured < conflicting.rms_f_perp_measured,
+        "{hierarchical:?}\n{conflicting:?}"
+    );
+}
+
+/// Watches for the latch's release.
+#[derive(Default)]
+struct Events(Vec<Event>);
+
+impl Observer for Events {
+    fn step(&mut self, _sample: &StepSample, _world: &World) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn event(&mut self, _t: f64, event: &Event) -> std::io::Result<()> {
+        self.0.push(event.clone());
+        Ok(())
+    }
+}
+
+#[test]
+fn unknown_mechanisms_open_with_the_velocity_filter() {
+    for name in ["drawer.toml", "door.toml", "microwave.toml"] {
+        let s = scene_setup(name, &[]);
+        assert!(
+            matches!(
+                s.scene.controller.estimator,
+                mechlab::control::estimator::EstimatorKind::VelocityFilter { .. }
+            ),
+            "{name} must estimate d itself"
+        );
+        let mut events = Events::default();
+        let summary = run(&s, &mut events, None).unwrap();
+        assert!(
+            summary.opening >= 0.9 * s.scene.stop.opening,
+            "{name}: opened only {} of {}: {summary:?}",
+            summary.opening,
+            s.scene.stop.opening
+        );
+        assert_eq!(summary.outcome, Outcome::Opened, "{name}: {summary:?}");
+        if s.scene.mechanism.latch.is_some() {
+            assert!(
+                events.0.iter().any(|e| matches!(e, Event::LatchReleased { .. })),
+                "{name}: latch held"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_orientation_and_nullspace_mode_opens_the_drawer() {
+    for orientation in ["align", "hold", "caging"] {
+        for nullspace in ["joint_centering", "torque_minimization", "none"] {
+            let sets = [
+                format!("controller.orientation={orientation}"),
+                format!("controller.nullspace={nullspace}"),
+            ];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let s = summary("drawer.toml", &sets);
+            assert_eq!(s.outcome, Outcome::Opened, "{orientation}/{nullspace}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn start_orientation_is_the_hold_target() {
+    // With `hold` orientation and nothing to explore against, q_v keeps the tool's start orientation.
+    let s = scene_setup("drawer.toml", &["controller.orientation=hold", "sim.duration=2"]);
+    let mut run = Run::new(&s);
+    for _ in 0..2000 {
+        run.advance();
+    }
+    let start = forward_kinematics(&s.robot, &s.q0).tcp.rotation;
+    let now = forward_kinematics(&s.robot, run.q_v()).tcp.rotation;
+    assert!(
+        (start.inverse() * now).angle() < 1e-3,
+        "virtual tool turned {} rad",
+        (start.inverse() * now).angle()
+    );
+}
