@@ -95,6 +95,8 @@ pub struct World {
     grasp: ImpulseJointHandle,
     compliant_grasp: bool,
     dt: f64,
+    /// Joint rates over the last step, from successive joint readings.
+    joint_rates: JointVector,
 }
 
 impl World {
@@ -286,20 +288,27 @@ impl World {
             grasp,
             compliant_grasp,
             dt: scene.sim.dt,
+            joint_rates: JointVector::zeros(),
         }
     }
 
-    /// Joint angles and rates, as the robot's encoders report them.
+    /// Joint angles and rates as the robot gets them: encoder angles, and rates
+    /// as differences of successive readings over the last step (zero at the start).
+    /// The engine's own joint velocities are not used: they come from the
+    /// velocity solve before the loop-closure correction and differ from the
+    /// motion that actually happened (by 10 % and more at a compliant grasp).
     pub fn measure(&self) -> Measurement {
-        let mut q = JointVector::zeros();
-        let mut qd = JointVector::zeros();
-        for (i, &handle) in self.joints.iter().enumerate() {
-            let (mb, link_id) = self.physics.multibody_joints.get(handle).expect("arm joint");
-            let link = mb.link(link_id).expect("arm link");
-            q[i] = link.joint().coords()[3] as f64;
-            qd[i] = mb.joint_velocity(link)[0] as f64;
+        Measurement {
+            q: self.joint_angles(),
+            qd: self.joint_rates,
         }
-        Measurement { q, qd }
+    }
+
+    fn joint_angles(&self) -> JointVector {
+        JointVector::from_fn(|i, _| {
+            let (mb, link_id) = self.physics.multibody_joints.get(self.joints[i]).expect("arm joint");
+            mb.link(link_id).expect("arm link").joint().coords()[3] as f64
+        })
     }
 
     /// The mechanism's state (ground truth).
@@ -391,6 +400,8 @@ impl World {
                 body.add_force(generalized, false);
             }
         }
+        let before = self.joint_angles();
         self.physics.step();
+        self.joint_rates = (self.joint_angles() - before) / self.dt;
     }
 }
