@@ -1,6 +1,6 @@
 //! What the `mechlab` subcommands do; `main.rs` only parses arguments.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -20,6 +20,11 @@ pub const EXIT_NOT_OPENED: i32 = 1;
 pub const EXIT_INPUT: i32 = 2;
 /// Exit code after Ctrl-C (128 + SIGINT).
 pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// Writes a line to stdout; a reader that closed the pipe (`| head`) is not an error.
+pub fn emit(text: &str) {
+    let _ = writeln!(std::io::stdout().lock(), "{text}");
+}
 
 /// Prints an input error in the contract's format and gives its exit code.
 pub fn report_input_error(error: &InputError) -> i32 {
@@ -180,9 +185,9 @@ pub fn run_command(args: &RunArgs) -> i32 {
         }
     };
     if args.json {
-        println!("{}", serde_json::to_string(&summary).expect("a summary serialises"));
+        emit(&serde_json::to_string(&summary).expect("a summary serialises"));
     } else {
-        println!("{}", describe(&summary));
+        emit(&describe(&summary));
     }
     if interrupt.load(Ordering::SeqCst) {
         EXIT_INTERRUPTED
@@ -198,7 +203,7 @@ pub fn check_command(scenes: &[PathBuf]) -> i32 {
     let mut code = EXIT_OPENED;
     for scene in scenes {
         match prepare(scene, &[]) {
-            Ok(setup) => println!("ok: {} ({})", scene.display(), setup.scene.name),
+            Ok(setup) => emit(&format!("ok: {} ({})", scene.display(), setup.scene.name)),
             Err(e) => code = report_input_error(&e),
         }
     }

@@ -136,12 +136,54 @@ impl Observer for Observers<'_> {
     }
 }
 
+/// The safety stop and `peak_force_measured` see the grasp force averaged over
+/// this window [s], as behind a force sensor's filter: a single step of the
+/// constraint solver at a joint limit can show several newtons that no
+/// physical force has.
+pub const FORCE_WINDOW_S: f64 = 0.01;
+/// Time the world settles at the start pose, q_v = q0, before t = 0 [s].
+pub const SETTLE_TIME_S: f64 = 0.05;
 /// How long a torque may stay at its limit before the safety stop [s].
 pub const SATURATION_LIMIT_S: f64 = 0.25;
 /// Joint rates beyond this multiple of the velocity limits count as divergence.
 pub const DIVERGENCE_RATE_FACTOR: f64 = 10.0;
 /// The mechanism counts as open within this of `stop.opening` [m or rad].
 pub const OPENING_TOLERANCE: f64 = 1e-4;
+
+/// Longest moving-average window in steps (0.01 s at the smallest dt of 0.0001 s).
+const MAX_WINDOW: usize = 100;
+
+/// Mean of the last n force vectors (1 <= n <= MAX_WINDOW), allocation-free.
+#[derive(Clone, Copy, Debug)]
+struct MovingAverage {
+    values: [Vector3<f64>; MAX_WINDOW],
+    len: usize,
+    next: usize,
+    filled: usize,
+}
+
+impl MovingAverage {
+    fn new(len: usize) -> Self {
+        MovingAverage {
+            values: [Vector3::zeros(); MAX_WINDOW],
+            len: len.clamp(1, MAX_WINDOW),
+            next: 0,
+            filled: 0,
+        }
+    }
+
+    /// Adds a value and returns the mean.
+    fn push(&mut self, value: &Vector3<f64>) -> Vector3<f64> {
+        self.values[self.next] = *value;
+        self.next = (self.next + 1) % self.len;
+        self.filled = (self.filled + 1).min(self.len);
+        self.mean()
+    }
+
+    fn mean(&self) -> Vector3<f64> {
+        self.values[..self.filled].iter().sum::<Vector3<f64>>() / self.filled.max(1) as f64
+    }
+}
 
 /// The estimated tool force (J(q)^T)^+ K (q_v - q), translational part.
 pub fn estimated_force(
@@ -190,6 +232,8 @@ pub struct Run<'a> {
     step: u64,
     sum_sq_est: f64,
     sum_sq_meas: f64,
+    /// The measured grasp force over the last `FORCE_WINDOW_S`, for the safety stop and the peak.
+    grasp_force: MovingAverage,
     peak: f64,
     saturated_steps: [u64; NJ],
     latch_released: bool,
@@ -205,20 +249,34 @@ impl<'a> Run<'a> {
     /// A run in which `controller` moves q_v instead of the scene's strategy.
     pub fn with_controller(setup: &'a Setup, controller: Box<dyn Controller>) -> Self {
         let scene = &setup.scene;
+        let impedance = JointImpedance {
+            stiffness: scene.robot.stiffness,
+            damping_ratio: scene.robot.damping_ratio,
+            gravity: scene.sim.gravity,
+            effort_limits: setup.robot.effort_limits(),
+        };
+        let mut world = World::new(setup);
+        // The robot has closed the grasp and stands still: let the constraint solver's
+        // warm-started impulses settle before the clock starts (without this the first
+        // 20 ms show spurious grasp forces of several newtons).
+        for _ in 0..(SETTLE_TIME_S / scene.sim.dt).ceil() as usize {
+            let measured = world.measure();
+            world.step(
+                &impedance
+                    .torque(&setup.robot, &measured.q, &measured.qd, &setup.q0)
+                    .torque,
+            );
+        }
         Run {
             setup,
-            world: World::new(setup),
+            world,
             controller,
-            impedance: JointImpedance {
-                stiffness: scene.robot.stiffness,
-                damping_ratio: scene.robot.damping_ratio,
-                gravity: scene.sim.gravity,
-                effort_limits: setup.robot.effort_limits(),
-            },
+            impedance,
             q_v: setup.q0,
             step: 0,
             sum_sq_est: 0.0,
             sum_sq_meas: 0.0,
+            grasp_force: MovingAverage::new((FORCE_WINDOW_S / scene.sim.dt).round() as usize),
             peak: 0.0,
             saturated_steps: [0; NJ],
             latch_released: scene.mechanism.latch.is_none(),
@@ -271,7 +329,7 @@ impl<'a> Run<'a> {
         };
         self.sum_sq_est += sample.f_perp_est.powi(2);
         self.sum_sq_meas += sample.f_perp_meas.powi(2);
-        let force = f_meas.norm();
+        let force = self.grasp_force.push(&f_meas).norm();
         if force.is_finite() {
             self.peak = self.peak.max(force);
         }
@@ -303,10 +361,10 @@ impl<'a> Run<'a> {
                 },
             ));
         }
-        let force = sample.f_meas.norm();
+        let force = self.grasp_force.mean().norm();
         if force > scene.stop.max_force {
             let reason = format!(
-                "measured grasp force {force:.1} N exceeded stop.max_force = {} N",
+                "measured grasp force {force:.1} N (over {FORCE_WINDOW_S} s) exceeded stop.max_force = {} N",
                 scene.stop.max_force
             );
             return Some((Outcome::Aborted, Event::Aborted(reason)));

@@ -285,11 +285,11 @@ fn revolute_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Join
 /// A link's inertial expressed in the frame of its rigid body.
 fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
     let i = &link.inertial;
-    let err = |reason: String| problem(UrdfKey::File, format!("link '{}': inertial {reason}", link.name));
+    let err = |reason: String| problem(UrdfKey::File, format!("link '{}' <inertial>: {reason}", link.name));
     let m = i.mass.value;
     let t = &i.inertia;
     if !all_finite(&[m, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz]) || !all_finite(&*i.origin.xyz) {
-        return Err(err("has values that are not finite".into()));
+        return Err(err("a value is not finite".into()));
     }
     if m < 0.0 {
         return Err(err(format!("mass {m} is negative")));

@@ -1,0 +1,321 @@
+//! Bad input is refused clearly; unstable and unsafe runs stop and say why;
+//! Ctrl-C ends a run cleanly; the same input gives the same numbers.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use mechlab::run::{NoObserver, Outcome, run};
+use mechlab::scene::{Override, Scene};
+use mechlab::setup::Setup;
+use proptest::prelude::*;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn mechlab(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mechlab-robustness-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Each file in tests/invalid names, on its first line, the key its error must name.
+#[test]
+fn every_invalid_scene_exits_2_naming_its_key_and_writes_nothing() {
+    let dir = root().join("tests/invalid");
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 30, "only {} invalid scenes", scenes.len());
+    let out = scratch("corpus");
+    for scene in &scenes {
+        let text = std::fs::read_to_string(scene).unwrap();
+        let key = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+            .expect("an # expect: line");
+        let path = scene.to_str().unwrap();
+        let expected = format!("error: {path}: {key}: ");
+        let (code, _, stderr) = mechlab(&["check", path]);
+        assert_eq!(code, 2, "{path}: check exited {code}: {stderr}");
+        assert!(
+            stderr.starts_with(&expected),
+            "{path}: expected `{expected}...`, got {stderr}"
+        );
+
+        let trace = out.join("trace.csv");
+        let (code, stdout, stderr) = mechlab(&["run", path, "--json", "--trace", trace.to_str().unwrap()]);
+        assert_eq!(code, 2, "{path}: run exited {code}: {stderr}");
+        assert!(stderr.starts_with(&expected), "{path}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{path}: {stderr}");
+        assert!(stdout.is_empty(), "{path}: printed {stdout}");
+        assert!(!trace.exists(), "{path}: wrote a trace");
+    }
+}
+
+#[test]
+fn bad_set_values_exit_2_naming_the_key() {
+    let scene = root().join("scenes/drawer_vertical.toml");
+    let path = scene.to_str().unwrap();
+    for (set, key) in [
+        ("controller.kappa=fast", "controller.kappa"),
+        ("controller.kappa=-3", "controller.kappa"),
+        ("controller.kappa", "controller.kappa"),
+        ("mechanism.axis=[1, 0]", "mechanism.axis"),
+        ("mechanism.mass.value=3", "mechanism.mass.value"),
+        ("robot.initial_q=[0, 0, 0]", "robot.initial_q"),
+        ("sim.dt=nan", "sim.dt"),
+        ("controller.speling=1", "controller.speling"),
+        ("controller.strategy=random", "controller.strategy"),
+    ] {
+        let (code, _, stderr) = mechlab(&["run", path, "--set", set]);
+        assert_eq!(code, 2, "--set {set}: {stderr}");
+        assert!(
+            stderr.starts_with(&format!("error: {path}: {key}: ")),
+            "--set {set}: {stderr}"
+        );
+    }
+}
+
+fn setup(name: &str, sets: &[&str]) -> Setup {
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    Setup::new(Scene::load(&root().join("scenes").join(name), &overrides).unwrap()).unwrap()
+}
+
+fn trace_rows(path: &Path) -> Vec<csv::StringRecord> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    assert_eq!(reader.headers().unwrap().len(), 52);
+    reader.records().map(|r| r.expect("a well-formed row")).collect()
+}
+
+#[test]
+fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace() {
+    let dir = scratch("diverged");
+    let trace = dir.join("trace.csv");
+    let scene = root().join("scenes/drawer_vertical.toml");
+    let (code, stdout, stderr) = mechlab(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--json",
+        "--trace",
+        trace.to_str().unwrap(),
+        "--set",
+        "robot.stiffness=5000",
+        "--set",
+        "sim.dt=0.01",
+        "--set",
+        "stop.max_force=1e9",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(summary["outcome"], "diverged", "{summary}");
+    assert!(
+        summary["abort_reason"].as_str().is_some_and(|r| !r.is_empty()),
+        "{summary}"
+    );
+    let rows = trace_rows(&trace);
+    assert_eq!(rows.len() as u64, summary["steps"].as_u64().unwrap());
+}
+
+#[test]
+fn a_grasp_force_over_the_limit_aborts_the_run() {
+    let summary = run(
+        &setup("drawer_vertical.toml", &["stop.max_force=5"]),
+        &mut NoObserver,
+        None,
+    )
+    .unwrap();
+    assert_eq!(summary.outcome, Outcome::Aborted);
+    let reason = summary.abort_reason.unwrap();
+    assert!(reason.contains("stop.max_force"), "{reason}");
+    // The pull grows at 10 N/s: 5 N are reached after about half a second.
+    assert!(
+        (summary.sim_time - 0.5).abs() < 0.05,
+        "aborted at {} s",
+        summary.sim_time
+    );
+}
+
+#[test]
+fn torques_held_at_their_limits_abort_the_run() {
+    let sets = [
+        "mechanism.mass=40",
+        "stop.max_force=2000",
+        "controller.kappa=50",
+        "sim.duration=30",
+    ];
+    let summary = run(&setup("drawer_vertical.toml", &sets), &mut NoObserver, None).unwrap();
+    assert_eq!(summary.outcome, Outcome::Aborted, "{summary:?}");
+    let reason = summary.abort_reason.unwrap();
+    assert!(reason.contains("torque held at its limit"), "{reason}");
+}
+
+#[test]
+fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
+    let dir = scratch("interrupt");
+    let trace = dir.join("trace.csv");
+    let scene = root().join("scenes/door.toml");
+    let child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--json",
+            "--trace",
+            trace.to_str().unwrap(),
+        ])
+        .args(["--set", "sim.duration=3000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["outcome"], "aborted");
+    assert!(summary["abort_reason"].as_str().unwrap().contains("interrupted"));
+    let rows = trace_rows(&trace);
+    let steps = summary["steps"].as_u64().unwrap();
+    assert!(steps > 0);
+    assert_eq!(rows.len() as u64, steps, "the trace stops short of the last step");
+    assert!(rows.iter().all(|r| r.len() == 52));
+}
+
+/// The JSON summary without the measured wall time.
+fn numbers(stdout: &str) -> serde_json::Value {
+    let mut summary: serde_json::Value = serde_json::from_str(stdout).unwrap();
+    summary.as_object_mut().unwrap().remove("wall_time_s");
+    summary
+}
+
+#[test]
+fn the_same_input_gives_bit_identical_summaries_and_traces() {
+    let dir = scratch("determinism");
+    let scene = root().join("scenes/microwave.toml");
+    let mut outputs = Vec::new();
+    for i in 0..2 {
+        let trace = dir.join(format!("trace{i}.csv"));
+        let (code, stdout, stderr) = mechlab(&[
+            "run",
+            scene.to_str().unwrap(),
+            "--json",
+            "--trace",
+            trace.to_str().unwrap(),
+            "--set",
+            "sim.duration=8",
+            "--set",
+            "controller.kappa=12",
+        ]);
+        assert_eq!(code, 1, "{stderr}");
+        outputs.push((numbers(&stdout), std::fs::read(&trace).unwrap()));
+    }
+    assert_eq!(outputs[0].0, outputs[1].0);
+    assert!(outputs[0].1 == outputs[1].1, "the traces differ");
+}
+
+/// A scene text with the given values in its numeric and choice fields.
+#[allow(clippy::too_many_arguments)]
+fn scene_text(
+    mass: f64,
+    friction: f64,
+    damping: f64,
+    spring: f64,
+    kappa: f64,
+    stiffness: f64,
+    strategy: &str,
+    revolute: bool,
+    compliant: bool,
+    latch: Option<(f64, f64)>,
+) -> String {
+    let mechanism = if revolute {
+        "kind = \"revolute\"\naxis = [0.0, 0.0, 1.0]\nhinge = [0.85, -0.5, 0.6]\nhandle = [0.85, 0.0, 0.6]\nrange = [0.0, 1.2]"
+    } else {
+        "kind = \"prismatic\"\naxis = [0.0, 0.0, 1.0]\nhandle = [0.55, 0.0, 0.25]\nrange = [0.0, 0.3]"
+    };
+    let grasp = if compliant {
+        "kind = \"compliant\"\nlinear_stiffness = 5000.0\nangular_stiffness = 50.0"
+    } else {
+        "kind = \"rigid\""
+    };
+    let latch = latch
+        .map(|(release, engage)| format!("\n[mechanism.latch]\nrelease = {release}\nengage = {engage}\n"))
+        .unwrap_or_default();
+    format!(
+        "name = \"random\"\n[sim]\nduration = 0.2\n[robot]\ninitial_q = [0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0]\n\
+         stiffness = {stiffness}\n[mechanism]\n{mechanism}\nmass = {mass}\nfriction = {friction}\n\
+         damping = {damping}\nspring = {spring}\n{latch}[grasp]\n{grasp}\n[controller]\nstrategy = \"{strategy}\"\n\
+         kappa = {kappa}\n[controller.estimator]\nkind = \"velocity_filter\"\n"
+    )
+}
+
+fn load_text(text: &str) -> Result<Setup, mechlab::error::InputError> {
+    let path = Path::new("random.toml");
+    let table = mechlab::scene::parse_toml(path, text)?;
+    Setup::new(Scene::from_table(path, &table)?)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_valid_scenes_never_panic(
+        mass in 0.05f64..30.0,
+        friction in 0.0f64..50.0,
+        damping in 0.0f64..50.0,
+        spring in 0.0f64..200.0,
+        kappa in 0.1f64..100.0,
+        stiffness in 5.0f64..3000.0,
+        strategy in prop::sample::select(vec!["hierarchical", "conflicting", "hold"]),
+        revolute in any::<bool>(),
+        compliant in any::<bool>(),
+        latch in prop::option::of((0.1f64..50.0, 0.001f64..0.2)),
+    ) {
+        let text = scene_text(mass, friction, damping, spring, kappa, stiffness, strategy, revolute, compliant, latch);
+        match load_text(&text) {
+            Ok(setup) => {
+                let summary = run(&setup, &mut NoObserver, None).unwrap();
+                prop_assert!(summary.steps > 0);
+            }
+            // Values at the edge may still be refused (an inertia too small for the door), but clearly.
+            Err(e) => prop_assert!(!e.key.is_empty() && !e.reason.is_empty()),
+        }
+    }
+
+    #[test]
+    fn random_strings_in_any_field_give_an_error_or_a_run(field in 0usize..60, junk in "\\PC{0,12}") {
+        let base = scene_text(1.2, 0.0, 0.0, 0.0, 10.0, 100.0, "hierarchical", false, false, Some((3.0, 0.01)));
+        let lines: Vec<&str> = base.lines().collect();
+        let value_lines: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(" = ")).collect();
+        let target = value_lines[field % value_lines.len()];
+        let key = lines[target].split(" = ").next().unwrap();
+        let replaced: Vec<String> = lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| if i == target { format!("{key} = {junk}") } else { l.to_string() })
+            .collect();
+        if let Ok(setup) = load_text(&replaced.join("\n")) {
+            run(&setup, &mut NoObserver, None).unwrap();
+        }
+    }
+}
