@@ -10,6 +10,7 @@ use mechlab::robot::{JointVector, NJ, forward_kinematics, gravity_torques, mass_
 use mechlab::run::Run;
 use mechlab::scene::{Latch, Override};
 use mechlab::setup::Setup;
+use mechlab::sim::World;
 use nalgebra::{Isometry3, Vector3};
 
 fn scene(name: &str) -> PathBuf {
