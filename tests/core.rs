@@ -54,8 +54,8 @@ fn link_poses_agree_with_rapier_at_random_configurations() {
     for _ in 0..10 {
         let mut s = base.clone();
         s.q0 = rng.configuration(&base);
-        let run = Run::new(&s);
-        let measured = run.world().measure();
+        let world = World::new(&s);
+        let measured = world.measure();
         assert!(
             (measured.q - s.q0).amax() < 1e-5,
             "joint read-back {:?} vs {:?}",
@@ -63,7 +63,7 @@ fn link_poses_agree_with_rapier_at_random_configurations() {
             s.q0
         );
         let ours = forward_kinematics(&s.robot, &s.q0);
-        for (i, rapier) in run.world().link_poses().iter().enumerate() {
+        for (i, rapier) in world.link_poses().iter().enumerate() {
             let (dp, da) = pose_distance(&ours.links[i], rapier);
             assert!(dp < 2e-5 && da < 2e-5, "link {i}: {dp} m, {da} rad apart");
         }
