@@ -10,4 +10,5 @@ pub mod run;
 pub mod scene;
 pub mod setup;
 pub mod sim;
+pub mod study;
 pub mod trace;

@@ -4,6 +4,9 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 use mechlab::commands::{self, RunArgs};
+use mechlab::study::merge::{MergeArgs, merge_command};
+use mechlab::study::report::{ReportArgs, report_command};
+use mechlab::study::sweep::{SweepArgs, sweep_command};
 
 #[derive(Parser)]
 #[command(
@@ -37,6 +40,47 @@ enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
     },
+    /// Run the product of the scene's [sweep] table and the --over lists in parallel.
+    ///
+    /// Writes DIR/results.csv (one row per run: the swept keys, the --json fields, then
+    /// run, stiffness, kappa, estimator), DIR/series/<run>.csv (t, f_perp_est,
+    /// f_perp_meas, mech_pos per step) and DIR/sweep.json, and prints a table of the runs.
+    /// Exit code 0 when every run opened, 1 when some did not, 2 on invalid input.
+    Sweep {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Sweep a key over values: KEY=V1,V2,... (TOML values, split at commas outside
+        /// brackets and quotes; replaces a [sweep] key of the same name; repeatable).
+        #[arg(long = "over", value_name = "KEY=V1,V2,...")]
+        overs: Vec<String>,
+        /// Runs at a time [default: one per core].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        jobs: Option<u32>,
+        /// Output directory [default: sweep-<scene name>, with -shard-K-of-N for a shard].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Run only shard K of N: runs K, K + N, K + 2N, ... of the product (0 <= K < N).
+        /// On a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+        shard: Option<String>,
+    },
+    /// Join the shard directories of one sweep into one, as if run on one machine.
+    Merge {
+        /// The shard directories, together holding every run once.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// Output directory [default: sweep-<scene name>].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Compare the strategies beside the paper: report.md (printed too) and the Fig. 5/6 PNGs.
+    Report {
+        /// A sweep directory (one whole sweep, or merged shards).
+        dir: PathBuf,
+        /// Where report.md and the figures go [default: the sweep directory].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() {
@@ -54,6 +98,21 @@ fn main() {
             json,
         }),
         Command::Check { scenes } => commands::check_command(&scenes),
+        Command::Sweep {
+            scene,
+            overs,
+            jobs,
+            out,
+            shard,
+        } => sweep_command(&SweepArgs {
+            scene,
+            overs,
+            jobs: jobs.map(|n| n as usize),
+            out,
+            shard,
+        }),
+        Command::Merge { dirs, out } => merge_command(&MergeArgs { dirs, out }),
+        Command::Report { dir, out } => report_command(&ReportArgs { dir, out }),
     };
     std::process::exit(code);
 }

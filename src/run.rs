@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::control::impedance::JointImpedance;
 use crate::control::strategy::{StrategyConfig, build_controller};
@@ -17,7 +17,7 @@ use crate::setup::Setup;
 use crate::sim::World;
 
 /// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Outcome {
     Opened,

@@ -194,6 +194,18 @@ pub fn strategy_name(kind: StrategyKind) -> &'static str {
         .expect("every strategy is named")
 }
 
+/// Names of the tangent estimators, as written in scene files.
+pub const FIXED_ESTIMATOR: &str = "fixed";
+pub const VELOCITY_FILTER_ESTIMATOR: &str = "velocity_filter";
+
+/// The scene name of an estimator kind.
+pub fn estimator_name(kind: &EstimatorKind) -> &'static str {
+    match kind {
+        EstimatorKind::Fixed => FIXED_ESTIMATOR,
+        EstimatorKind::VelocityFilter { .. } => VELOCITY_FILTER_ESTIMATOR,
+    }
+}
+
 /// One `--set KEY=VALUE` (or one sweep coordinate).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
@@ -399,8 +411,12 @@ impl Scene {
 
 /// Reads and parses a scene file without validating it.
 pub fn read_table(path: &Path) -> Result<Table, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read: {e}")))?;
-    parse_toml(path, &text)
+    parse_toml(path, &read_text(path)?)
+}
+
+/// Reads a scene file's text.
+pub fn read_text(path: &Path) -> Result<String, InputError> {
+    std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read: {e}")))
 }
 
 /// Applies `--set` overrides (or one sweep run's values) to a scene table.
@@ -633,7 +649,7 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
         None => (EstimatorKind::Fixed, mechanism.tangent_at(0.0)),
         Some(e) => {
             let velocity = e
-                .choice("kind", &[("fixed", false), ("velocity_filter", true)])?
+                .choice("kind", &[(FIXED_ESTIMATOR, false), (VELOCITY_FILTER_ESTIMATOR, true)])?
                 .unwrap_or(false);
             let time_constant = e.positive("time_constant")?.unwrap_or(0.05);
             let min_speed = e.positive("min_speed")?.unwrap_or(0.005);

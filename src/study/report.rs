@@ -1,0 +1,510 @@
+//! `mechlab report`: the study beside the paper (section IV, Fig. 5 and 6) as a
+//! markdown report and PNG figures.
+
+use std::path::{Path, PathBuf};
+
+use crate::commands::{EXIT_OPENED, report_input_error};
+use crate::control::strategy::StrategyKind;
+use crate::error::InputError;
+use crate::run::Outcome;
+use crate::scene::{FIXED_ESTIMATOR, VELOCITY_FILTER_ESTIMATOR, strategy_name};
+use crate::study::plan::cell;
+use crate::study::plot::{self, Curve, Figure, Panel};
+use crate::study::store::{RunRecord, SeriesRow, SweepDir, read_series, write_text};
+use crate::study::table::{Align, Table};
+
+/// The report's markdown file, beside the figures.
+pub const REPORT: &str = "report.md";
+/// Pixel size of a figure.
+const FIGURE_SIZE: (u32, u32) = (1400, 900);
+
+/// Options of `mechlab report`.
+#[derive(Clone, Debug, Default)]
+pub struct ReportArgs {
+    /// A sweep directory (merged, or one unsharded sweep).
+    pub dir: PathBuf,
+    /// Where report.md and the figures go; default: the sweep directory.
+    pub out: Option<PathBuf>,
+}
+
+/// The paper's RMS of ||f_perp|| over its runs (section IV).
+struct PaperResult {
+    estimator: &'static str,
+    conflicting: f64,
+    hierarchical: f64,
+    /// As the paper states it [%].
+    reduction: f64,
+}
+
+const PAPER: [PaperResult; 2] = [
+    PaperResult {
+        estimator: FIXED_ESTIMATOR,
+        conflicting: 0.58,
+        hierarchical: 0.17,
+        reduction: -70.0,
+    },
+    PaperResult {
+        estimator: VELOCITY_FILTER_ESTIMATOR,
+        conflicting: 11.17,
+        hierarchical: 1.54,
+        reduction: -86.0,
+    },
+];
+
+/// How the report names an estimator.
+fn estimator_label(estimator: &str) -> &str {
+    match estimator {
+        FIXED_ESTIMATOR => "fixed d",
+        VELOCITY_FILTER_ESTIMATOR => "velocity filter",
+        other => other,
+    }
+}
+
+const HIERARCHICAL: StrategyKind = StrategyKind::Hierarchical;
+const CONFLICTING: StrategyKind = StrategyKind::Conflicting;
+
+/// The RMS of ||f_perp|| over every step of a set of runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pooled {
+    pub runs: usize,
+    pub opened: usize,
+    pub estimated: f64,
+    pub measured: f64,
+}
+
+/// Pools runs: sqrt(sum_r steps_r rms_r^2 / sum_r steps_r); `None` without runs.
+pub fn pool<'a>(records: impl IntoIterator<Item = &'a RunRecord>) -> Option<Pooled> {
+    let (mut runs, mut opened, mut steps, mut estimated, mut measured) = (0, 0, 0.0, 0.0, 0.0);
+    for r in records {
+        runs += 1;
+        opened += usize::from(r.outcome == Outcome::Opened);
+        let n = r.steps as f64;
+        steps += n;
+        estimated += n * r.rms_f_perp_estimated.powi(2);
+        measured += n * r.rms_f_perp_measured.powi(2);
+    }
+    (runs > 0 && steps > 0.0).then(|| Pooled {
+        runs,
+        opened,
+        estimated: (estimated / steps).sqrt(),
+        measured: (measured / steps).sqrt(),
+    })
+}
+
+/// `mechlab report`: returns the exit code.
+pub fn report_command(args: &ReportArgs) -> i32 {
+    let dir = match SweepDir::open(&args.dir) {
+        Ok(dir) => dir,
+        Err(e) => return report_input_error(&e),
+    };
+    let out = args.out.clone().unwrap_or_else(|| dir.path.clone());
+    if let Err(e) = std::fs::create_dir_all(&out) {
+        return report_input_error(&InputError::new(&out, "--out", format!("cannot create: {e}")));
+    }
+    let mut notes = Vec::new();
+    if !dir.manifest.shard.is_whole() {
+        notes.push(format!(
+            "this directory holds shard {} only ({} of {} runs); `mechlab merge` the shards for the whole study",
+            dir.manifest.shard,
+            dir.records.len(),
+            dir.manifest.total_runs
+        ));
+    }
+    let mut figures = Vec::new();
+    for estimator in estimators(&dir.records) {
+        for figure in FIGURES {
+            match draw_figure(&dir, &out, &figure, estimator) {
+                Ok(drawn) => figures.push(drawn),
+                Err(NotDrawn::Missing(note)) => notes.push(note),
+                Err(NotDrawn::Failed(e)) => return report_input_error(&e),
+            }
+        }
+    }
+    let markdown = render(&dir, &figures, &notes);
+    if let Err(e) = write_text(&out.join(REPORT), &markdown) {
+        return report_input_error(&InputError::new(&out, REPORT, format!("cannot write: {e}")));
+    }
+    for note in &notes {
+        eprintln!("note: {note}");
+    }
+    print!("{markdown}");
+    EXIT_OPENED
+}
+
+/// The estimators among the runs, the paper's order first.
+fn estimators(records: &[RunRecord]) -> Vec<&str> {
+    let mut found: Vec<&str> = Vec::new();
+    for r in records {
+        if !found.contains(&r.estimator.as_str()) {
+            found.push(&r.estimator);
+        }
+    }
+    found.sort_by_key(|e| PAPER.iter().position(|p| p.estimator == *e).unwrap_or(PAPER.len()));
+    found
+}
+
+/// The runs of one strategy with one estimator.
+fn strategy_runs<'a>(
+    records: &'a [RunRecord],
+    estimator: &'a str,
+    strategy: StrategyKind,
+) -> impl Iterator<Item = &'a RunRecord> + Clone {
+    records
+        .iter()
+        .filter(move |r| r.estimator == estimator && r.strategy == strategy_name(strategy))
+}
+
+fn newtons(value: Option<f64>) -> String {
+    value.map_or("–".to_string(), |v| format!("{v:.3}"))
+}
+
+fn percent(value: Option<f64>) -> String {
+    value.map_or("–".to_string(), |v| format!("{v:+.0} %"))
+}
+
+/// Hierarchical against conflicting [%], negative when hierarchical is lower.
+fn reduction(conflicting: Option<f64>, hierarchical: Option<f64>) -> Option<f64> {
+    match (conflicting, hierarchical) {
+        (Some(c), Some(h)) if c > 0.0 => Some(100.0 * (h - c) / c),
+        _ => None,
+    }
+}
+
+/// The pooled comparison beside the paper's numbers.
+fn paper_table(records: &[RunRecord]) -> Table {
+    let mut table = Table::new()
+        .column("estimator", Align::Left)
+        .column("force", Align::Left)
+        .column("runs (opened)", Align::Right)
+        .column("conflicting [N]", Align::Right)
+        .column("hierarchical [N]", Align::Right)
+        .column("reduction", Align::Right)
+        .column("paper: conflicting [N]", Align::Right)
+        .column("paper: hierarchical [N]", Align::Right)
+        .column("paper: reduction", Align::Right);
+    for estimator in estimators(records) {
+        let conflicting = pool(strategy_runs(records, estimator, CONFLICTING));
+        let hierarchical = pool(strategy_runs(records, estimator, HIERARCHICAL));
+        let paper = PAPER.iter().find(|p| p.estimator == estimator);
+        let count = |p: Option<Pooled>| p.map_or("0".to_string(), |p| format!("{} ({})", p.runs, p.opened));
+        let runs = format!("{} + {}", count(conflicting), count(hierarchical));
+        let measured = (conflicting.map(|p| p.measured), hierarchical.map(|p| p.measured));
+        let estimated = (conflicting.map(|p| p.estimated), hierarchical.map(|p| p.estimated));
+        for (force, (c, h)) in [("measured", measured), ("estimated", estimated)] {
+            table.row(vec![
+                estimator_label(estimator).to_string(),
+                force.to_string(),
+                runs.clone(),
+                newtons(c),
+                newtons(h),
+                percent(reduction(c, h)),
+                newtons(paper.map(|p| p.conflicting)),
+                newtons(paper.map(|p| p.hierarchical)),
+                percent(paper.map(|p| p.reduction)),
+            ]);
+        }
+    }
+    table
+}
+
+/// Whether two parameter values are the same setting.
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+/// The longest time to open among runs [s], or why there is none.
+fn opening_time<'a>(runs: impl Iterator<Item = &'a RunRecord>) -> String {
+    let times: Option<Vec<f64>> = runs.map(|r| r.time_to_open).collect();
+    match times {
+        Some(times) if !times.is_empty() => format!("{:.1}", times.into_iter().fold(0.0, f64::max)),
+        Some(_) => "–".to_string(),
+        None => "not opened".to_string(),
+    }
+}
+
+/// Both strategies at every (K, kappa), and in how many pairs hierarchical is lower.
+fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
+    let mut table = Table::new()
+        .column("estimator", Align::Left)
+        .column("K [N m/rad]", Align::Right)
+        .column("κ [N/s]", Align::Right)
+        .column("conflicting meas. [N]", Align::Right)
+        .column("hierarchical meas. [N]", Align::Right)
+        .column("hierarchical lower", Align::Left)
+        .column("conflicting est. [N]", Align::Right)
+        .column("hierarchical est. [N]", Align::Right)
+        .column("time to open conflicting / hierarchical [s]", Align::Right);
+    let mut verdicts = Vec::new();
+    for estimator in estimators(records) {
+        let mut pairs: Vec<(&str, f64)> = Vec::new();
+        for r in records.iter().filter(|r| r.estimator == estimator) {
+            if !pairs
+                .iter()
+                .any(|(k, kappa)| *k == r.stiffness && same(*kappa, r.kappa))
+            {
+                pairs.push((&r.stiffness, r.kappa));
+            }
+        }
+        let mut lower = 0;
+        for (k, kappa) in &pairs {
+            let at = |strategy| {
+                let runs =
+                    strategy_runs(records, estimator, strategy).filter(|r| r.stiffness == *k && same(r.kappa, *kappa));
+                let time = opening_time(runs.clone());
+                (pool(runs), time)
+            };
+            let ((conflicting, t_c), (hierarchical, t_h)) = (at(CONFLICTING), at(HIERARCHICAL));
+            let (c, h) = (conflicting.map(|p| p.measured), hierarchical.map(|p| p.measured));
+            let verdict = match (c, h) {
+                (Some(c), Some(h)) if h < c => {
+                    lower += 1;
+                    "yes"
+                }
+                (Some(_), Some(_)) => "no",
+                _ => "–",
+            };
+            table.row(vec![
+                estimator_label(estimator).to_string(),
+                k.to_string(),
+                kappa.to_string(),
+                newtons(c),
+                newtons(h),
+                verdict.to_string(),
+                newtons(conflicting.map(|p| p.estimated)),
+                newtons(hierarchical.map(|p| p.estimated)),
+                format!("{t_c} / {t_h}"),
+            ]);
+        }
+        verdicts.push(format!(
+            "{}: hierarchical has the lower measured RMS in {lower} of {} (K, κ) pairs.",
+            estimator_label(estimator),
+            pairs.len()
+        ));
+    }
+    (table, verdicts)
+}
+
+/// Which runs a figure of the paper shows: both strategies at two conditions.
+struct FigureSpec {
+    name: &'static str,
+    caption: &'static str,
+    /// (K [N m/rad], kappa [N/s]) of each curve.
+    conditions: [(f64, f64); 2],
+    /// The label of a curve.
+    label: fn(f64, f64) -> String,
+}
+
+const FIGURES: [FigureSpec; 2] = [
+    FigureSpec {
+        name: "fig5",
+        caption: "Fig. 5: κ = 10 N/s, K = 40 and 200 N m/rad",
+        conditions: [(40.0, 10.0), (200.0, 10.0)],
+        label: |k, _| format!("K = {k} N m/rad"),
+    },
+    FigureSpec {
+        name: "fig6",
+        caption: "Fig. 6: K = 100 N m/rad, κ = 5 and 15 N/s",
+        conditions: [(100.0, 5.0), (100.0, 15.0)],
+        label: |_, kappa| format!("κ = {kappa} N/s"),
+    },
+];
+
+/// A figure that was drawn: its file (relative to the report) and caption.
+struct Drawn {
+    file: String,
+    caption: String,
+}
+
+/// Why a figure was not drawn.
+enum NotDrawn {
+    /// The sweep lacks a run it shows: a note for the report.
+    Missing(String),
+    /// Its series or its file could not be read or written.
+    Failed(InputError),
+}
+
+fn figure_file(spec: &FigureSpec, estimator: &str) -> String {
+    if estimator == FIXED_ESTIMATOR {
+        format!("{}.png", spec.name)
+    } else {
+        format!("{}_{estimator}.png", spec.name)
+    }
+}
+
+/// The one run of a strategy at a condition.
+fn find_run<'a>(
+    records: &'a [RunRecord],
+    estimator: &'a str,
+    strategy: StrategyKind,
+    (k, kappa): (f64, f64),
+) -> Result<&'a RunRecord, String> {
+    let matching: Vec<&RunRecord> = strategy_runs(records, estimator, strategy)
+        .filter(|r| r.stiffness.parse().is_ok_and(|s: f64| same(s, k)) && same(r.kappa, kappa))
+        .collect();
+    let what = format!(
+        "{} run with K = {k} N m/rad, κ = {kappa} N/s ({})",
+        strategy_name(strategy),
+        estimator_label(estimator)
+    );
+    match matching[..] {
+        [run] => Ok(run),
+        [] => Err(format!("the sweep has no {what}")),
+        _ => Err(format!(
+            "the sweep has {} of a {what}, runs {}: one is expected (sweep fewer keys)",
+            matching.len(),
+            matching
+                .iter()
+                .map(|r| r.run.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// Draws one of the paper's figures for the runs of one estimator.
+fn draw_figure(dir: &SweepDir, out: &Path, spec: &FigureSpec, estimator: &str) -> Result<Drawn, NotDrawn> {
+    let file = figure_file(spec, estimator);
+    let missing = |reason: String| NotDrawn::Missing(format!("{file} not drawn: {reason}"));
+    let strategies = [
+        (HIERARCHICAL, "hierarchical (task hierarchy)"),
+        (CONFLICTING, "conflicting (previous approach)"),
+    ];
+    let mut series: Vec<Vec<(String, Vec<SeriesRow>)>> = Vec::new();
+    for (strategy, _) in strategies {
+        let mut curves = Vec::new();
+        for (k, kappa) in spec.conditions {
+            let run = find_run(&dir.records, estimator, strategy, (k, kappa)).map_err(missing)?;
+            let rows = read_series(&dir.path, run.run).map_err(NotDrawn::Failed)?;
+            let mut label = (spec.label)(k, kappa);
+            if run.outcome != Outcome::Opened {
+                label += " (did not open)";
+            }
+            curves.push((label, rows));
+        }
+        series.push(curves);
+    }
+    let panel = |column: usize, force: &str, value: fn(&SeriesRow) -> f64| Panel {
+        title: format!("{}, {force}", strategies[column].1),
+        curves: series[column]
+            .iter()
+            .map(|(label, rows)| Curve {
+                label: label.clone(),
+                points: rows.iter().map(|row| (row.t, value(row))).collect(),
+            })
+            .collect(),
+    };
+    let figure = Figure {
+        title: format!("{} ({})", spec.caption, estimator_label(estimator)),
+        x_label: "t [s]".to_string(),
+        y_label: "||f_perp|| [N]".to_string(),
+        rows: vec![
+            vec![
+                panel(0, "measured", |r| r.f_perp_meas),
+                panel(1, "measured", |r| r.f_perp_meas),
+            ],
+            vec![
+                panel(0, "estimated", |r| r.f_perp_est),
+                panel(1, "estimated", |r| r.f_perp_est),
+            ],
+        ],
+    };
+    plot::draw(&figure, &out.join(&file), FIGURE_SIZE)
+        .map_err(|reason| NotDrawn::Failed(InputError::new(out, &file, format!("cannot draw: {reason}"))))?;
+    Ok(Drawn {
+        file,
+        caption: figure.title,
+    })
+}
+
+/// The report as markdown.
+fn render(dir: &SweepDir, figures: &[Drawn], notes: &[String]) -> String {
+    let manifest = &dir.manifest;
+    let axes: Vec<String> = manifest
+        .product
+        .axes
+        .iter()
+        .map(|a| {
+            format!(
+                "`{}` ({})",
+                a.key,
+                a.values.iter().map(cell).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect();
+    let opened = dir.records.iter().filter(|r| r.outcome == Outcome::Opened).count();
+    let mut md = format!("# {}: hierarchical vs conflicting\n\n", manifest.scene_name);
+    md += &format!(
+        "Generated by `mechlab report` from the sweep of `{}` ({} runs, {opened} opened). Swept: {}.\n\n",
+        manifest.scene,
+        dir.records.len(),
+        if axes.is_empty() {
+            "nothing".to_string()
+        } else {
+            axes.join(" x ")
+        }
+    );
+    md += "## RMS of ||f_perp|| over all steps of all runs, beside the paper\n\n";
+    md += &paper_table(&dir.records).render();
+    md += "\nmeasured: the force the grasp constraint transmits (physics engine); estimated: \
+           (J^T)^+ K (q_v - q), what the robot sees. Pooled: sqrt(sum steps * rms^2 / sum steps). \
+           Reduction: hierarchical against conflicting. Runs: conflicting + hierarchical.\n\n";
+    md += "## Both strategies at every (K, κ)\n\n";
+    let (pairs, verdicts) = pairs_table(&dir.records);
+    md += &pairs.render();
+    md += "\n";
+    for verdict in verdicts {
+        md += &format!("{verdict}\n");
+    }
+    if !figures.is_empty() {
+        md += "\n## Figures\n\n";
+        for figure in figures {
+            md += &format!("![{}]({})\n\n", figure.caption, figure.file);
+        }
+    }
+    if !notes.is_empty() {
+        md += "\n## Notes\n\n";
+        for note in notes {
+            md += &format!("- {note}\n");
+        }
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(steps: u64, estimated: f64, measured: f64) -> RunRecord {
+        RunRecord {
+            strategy: "hierarchical".into(),
+            outcome: Outcome::Opened,
+            time_to_open: None,
+            sim_time: 0.0,
+            steps,
+            rms_f_perp_estimated: estimated,
+            rms_f_perp_measured: measured,
+            peak_force_measured: 0.0,
+            run: 0,
+            stiffness: "100".into(),
+            kappa: 10.0,
+            estimator: FIXED_ESTIMATOR.into(),
+        }
+    }
+
+    #[test]
+    fn pooling_weights_runs_by_their_steps() {
+        let runs = [record(1000, 1.0, 2.0), record(3000, 3.0, 0.0)];
+        let pooled = pool(&runs).unwrap();
+        assert!((pooled.estimated - (7.0f64).sqrt()).abs() < 1e-12);
+        assert!((pooled.measured - 1.0).abs() < 1e-12);
+        assert_eq!((pooled.runs, pooled.opened), (2, 2));
+        assert_eq!(pool(&[]), None);
+    }
+
+    #[test]
+    fn reductions_are_relative_to_conflicting() {
+        assert_eq!(reduction(Some(0.5), Some(0.1)).map(f64::round), Some(-80.0));
+        assert_eq!(reduction(None, Some(0.1)), None);
+        assert_eq!(reduction(Some(0.0), Some(0.1)), None);
+    }
+}
