@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use crate::error::InputError;
+use crate::record::{DEFAULT_RATE_HZ, Recorder};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene};
 use crate::setup::Setup;
@@ -63,6 +64,10 @@ pub struct RunArgs {
     pub scene: PathBuf,
     pub sets: Vec<String>,
     pub trace: Option<PathBuf>,
+    /// `--record FILE.rrd`: a Rerun recording of the run.
+    pub record: Option<PathBuf>,
+    /// `--record-rate HZ`: rate of the recording's 3D state (default [`DEFAULT_RATE_HZ`]).
+    pub record_rate: Option<f64>,
     pub json: bool,
 }
 
@@ -163,10 +168,20 @@ pub fn run_command(args: &RunArgs) -> i32 {
         },
         None => None,
     };
+    let mut recorder = match &args.record {
+        Some(path) => match Recorder::create(path, &setup, args.record_rate.unwrap_or(DEFAULT_RATE_HZ)) {
+            Ok(r) => Some(r),
+            Err(e) => return report_input_error(&InputError::new(path, e.flag(), e.to_string())),
+        },
+        None => None,
+    };
     let mut progress = Progress::new(&setup);
     let mut observers: Vec<&mut dyn Observer> = Vec::new();
     if let Some(t) = trace.as_mut() {
         observers.push(t);
+    }
+    if let Some(r) = recorder.as_mut() {
+        observers.push(r);
     }
     if let Some(p) = progress.as_mut() {
         observers.push(p);

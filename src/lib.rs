@@ -5,6 +5,7 @@
 pub mod commands;
 pub mod control;
 pub mod error;
+pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scene;

@@ -28,6 +28,12 @@ enum Command {
         /// Write a CSV row per control step.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
+        /// Write a Rerun recording (open it with `rerun FILE.rrd`).
+        #[arg(long, value_name = "FILE.rrd")]
+        record: Option<PathBuf>,
+        /// Frames per second of the recording's 3D state (plots get every step).
+        #[arg(long, value_name = "HZ", requires = "record", allow_negative_numbers = true)]
+        record_rate: Option<f64>,
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
@@ -46,11 +52,15 @@ fn main() {
             scene,
             sets,
             trace,
+            record,
+            record_rate,
             json,
         } => commands::run_command(&RunArgs {
             scene,
             sets,
             trace,
+            record,
+            record_rate,
             json,
         }),
         Command::Check { scenes } => commands::check_command(&scenes),

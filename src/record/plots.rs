@@ -1,0 +1,159 @@
+//! The time series under `/plots`: one value per control step for every
+//! quantity, buffered in memory and sent in columns (one chunk per entity and
+//! batch) so that recording costs little per step.
+
+use rerun::{EntityPath, RecordingStream, RecordingStreamResult, Scalars, SeriesLines};
+
+use super::{ESTIMATED_COLOR, MEASURED_COLOR, TimeIndex};
+use crate::robot::NJ;
+use crate::run::StepSample;
+
+/// Steps buffered before they are sent.
+const BATCH_STEPS: usize = 4096;
+
+/// One plotted entity: a scalar of each step, or (joint vectors) one line per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Quantity {
+    FPerpEstimated,
+    FPerpMeasured,
+    FAlongDEstimated,
+    FAlongDMeasured,
+    Opening,
+    Q,
+    Qv,
+    Tau,
+    /// The task error of a priority level (0 = highest).
+    TaskError(usize),
+}
+
+impl Quantity {
+    /// Every quantity of a step whose controller reports `levels` priority levels.
+    fn all(levels: usize) -> Vec<Quantity> {
+        let mut all = vec![
+            Quantity::FPerpEstimated,
+            Quantity::FPerpMeasured,
+            Quantity::FAlongDEstimated,
+            Quantity::FAlongDMeasured,
+            Quantity::Opening,
+            Quantity::Q,
+            Quantity::Qv,
+            Quantity::Tau,
+        ];
+        all.extend((0..levels).map(Quantity::TaskError));
+        all
+    }
+
+    fn path(self) -> String {
+        match self {
+            Quantity::FPerpEstimated => "/plots/f_perp/estimated".into(),
+            Quantity::FPerpMeasured => "/plots/f_perp/measured".into(),
+            Quantity::FAlongDEstimated => "/plots/f_along_d/estimated".into(),
+            Quantity::FAlongDMeasured => "/plots/f_along_d/measured".into(),
+            Quantity::Opening => "/plots/opening".into(),
+            Quantity::Q => "/plots/q".into(),
+            Quantity::Qv => "/plots/q_v".into(),
+            Quantity::Tau => "/plots/tau".into(),
+            Quantity::TaskError(level) => format!("/plots/task_error/level_{}", level + 1),
+        }
+    }
+
+    /// Values per step: one, or one per joint.
+    fn width(self) -> usize {
+        match self {
+            Quantity::Q | Quantity::Qv | Quantity::Tau => NJ,
+            _ => 1,
+        }
+    }
+
+    /// Appends the step's `width()` values to `column`.
+    fn push_values(self, s: &StepSample, column: &mut Vec<f64>) {
+        let scalar = match self {
+            Quantity::FPerpEstimated => s.f_perp_est,
+            Quantity::FPerpMeasured => s.f_perp_meas,
+            Quantity::FAlongDEstimated => s.f_est.dot(&s.d),
+            Quantity::FAlongDMeasured => s.f_meas.dot(&s.d),
+            Quantity::Opening => s.mech_pos,
+            Quantity::TaskError(level) => s.diagnostics.levels[level].error,
+            Quantity::Q => return column.extend(s.q.iter()),
+            Quantity::Qv => return column.extend(s.q_v.iter()),
+            Quantity::Tau => return column.extend(s.tau.iter()),
+        };
+        column.push(scalar);
+    }
+
+    /// The legend entries (and colour) of the lines.
+    fn style(self) -> SeriesLines {
+        let names = |name: &str| SeriesLines::new().with_names([name.to_string()]);
+        match self {
+            Quantity::FPerpEstimated | Quantity::FAlongDEstimated => names("estimated").with_colors([ESTIMATED_COLOR]),
+            Quantity::FPerpMeasured | Quantity::FAlongDMeasured => names("measured").with_colors([MEASURED_COLOR]),
+            Quantity::Opening => names("opening"),
+            Quantity::Q | Quantity::Qv | Quantity::Tau => {
+                SeriesLines::new().with_names((1..=NJ).map(|j| format!("joint {j}")))
+            }
+            Quantity::TaskError(level) => names(&format!("level {}", level + 1)),
+        }
+    }
+}
+
+/// The quantities of the steps not yet sent, column by column.
+#[derive(Default)]
+pub struct PlotBuffer {
+    quantities: Vec<(Quantity, EntityPath)>,
+    /// Priority levels the buffered steps report.
+    levels: Option<usize>,
+    times: TimeIndex,
+    /// `values[i]` belongs to `quantities[i]`.
+    values: Vec<Vec<f64>>,
+}
+
+impl PlotBuffer {
+    /// Buffers one step; sends a full batch, or the steps before the controller's level count changed.
+    pub fn push(&mut self, stream: &RecordingStream, sample: &StepSample) -> RecordingStreamResult<()> {
+        let levels = sample.diagnostics.level_count;
+        if self.levels != Some(levels) {
+            self.send(stream)?;
+            self.start_series(stream, levels)?;
+        }
+        self.times.push(sample.t, sample.step);
+        for ((quantity, _), column) in self.quantities.iter().zip(&mut self.values) {
+            quantity.push_values(sample, column);
+        }
+        if self.times.len() >= BATCH_STEPS {
+            self.send(stream)?;
+        }
+        Ok(())
+    }
+
+    /// Switches to the quantities of a controller with `levels` priority levels and logs their legends.
+    fn start_series(&mut self, stream: &RecordingStream, levels: usize) -> RecordingStreamResult<()> {
+        self.levels = Some(levels);
+        self.quantities = Quantity::all(levels)
+            .into_iter()
+            .map(|q| (q, EntityPath::from(q.path().as_str())))
+            .collect();
+        self.values = self
+            .quantities
+            .iter()
+            .map(|(q, _)| Vec::with_capacity(BATCH_STEPS * q.width()))
+            .collect();
+        for (quantity, path) in &self.quantities {
+            stream.log_static(path.clone(), &quantity.style())?;
+        }
+        Ok(())
+    }
+
+    /// Sends the buffered steps, one chunk per quantity.
+    pub fn send(&mut self, stream: &RecordingStream) -> RecordingStreamResult<()> {
+        if self.times.is_empty() {
+            return Ok(());
+        }
+        let rows = self.times.len();
+        let times = self.times.take_columns();
+        for ((quantity, path), column) in self.quantities.iter().zip(&mut self.values) {
+            let scalars = Scalars::new(column.drain(..)).columns(std::iter::repeat_n(quantity.width(), rows))?;
+            stream.send_columns(path.clone(), times.clone(), scalars)?;
+        }
+        Ok(())
+    }
+}

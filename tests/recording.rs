@@ -1,0 +1,342 @@
+//! Rerun recordings (`--record`): what a decoded recording holds, that it agrees
+//! with the run's summary, that recording leaves the run's numbers alone, and
+//! the errors of the recording flags.
+
+use std::collections::BTreeSet;
+use std::fs::File;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mechlab::commands::prepare;
+use mechlab::record::{DEFAULT_RATE_HZ, EVENTS, Recorder, STEP};
+use mechlab::run::{Summary, run};
+use mechlab::scene::Override;
+use rerun::components::{Scalar, Text};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{Scalars, StoreKind, TextLog, Transform3D};
+
+/// A short run: enough steps for several plot batches and 3D frames.
+const SHORT: &str = "sim.duration=2";
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+}
+
+fn output(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("recording-{}-{name}", std::process::id()))
+}
+
+fn mechlab(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The chunks of the recording (not the blueprint) among `msgs`.
+fn recording_chunks(msgs: impl IntoIterator<Item = LogMsg>) -> Vec<Chunk> {
+    msgs.into_iter()
+        .filter_map(|msg| match msg {
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Recording => {
+                Some(Chunk::from_arrow_msg(&arrow).unwrap())
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+fn decode_file(path: &Path) -> Vec<LogMsg> {
+    DecoderApp::decode_lazy(BufReader::new(File::open(path).unwrap()))
+        .map(|msg| msg.unwrap())
+        .collect()
+}
+
+fn entity_paths(chunks: &[Chunk]) -> BTreeSet<String> {
+    chunks.iter().map(|c| c.entity_path().to_string()).collect()
+}
+
+fn chunks_of<'a>(chunks: &'a [Chunk], path: &'a str) -> impl Iterator<Item = &'a Chunk> + 'a {
+    chunks.iter().filter(move |c| c.entity_path().to_string() == path)
+}
+
+/// The scalar series at `path`: (step, values of the step), in step order.
+fn series(chunks: &[Chunk], path: &str) -> Vec<(i64, Vec<f64>)> {
+    let component = Scalars::descriptor_scalars().component;
+    let mut rows: Vec<(i64, Vec<f64>)> = chunks_of(chunks, path)
+        .filter(|c| !c.is_static())
+        .flat_map(|c| {
+            let steps = c
+                .iter_component_indices(STEP.into(), component)
+                .map(|(t, _)| t.as_i64());
+            let values = c
+                .iter_component::<Scalar>(component)
+                .map(|row| row.iter().map(|s| s.0.0).collect::<Vec<f64>>());
+            steps.zip(values).collect::<Vec<_>>()
+        })
+        .collect();
+    rows.sort_by_key(|(step, _)| *step);
+    rows
+}
+
+/// The single-valued series at `path`, in step order.
+fn scalar_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64)> {
+    series(chunks, path)
+        .into_iter()
+        .map(|(step, values)| {
+            assert_eq!(values.len(), 1, "{path} step {step}: {values:?}");
+            (step, values[0])
+        })
+        .collect()
+}
+
+/// How many times the entity at `path` was moved (temporal transforms).
+fn transform_count(chunks: &[Chunk], path: &str) -> usize {
+    let component = Transform3D::descriptor_translation().component;
+    chunks_of(chunks, path)
+        .filter(|c| !c.is_static())
+        .map(|c| c.iter_component_indices(STEP.into(), component).count())
+        .sum()
+}
+
+fn event_texts(chunks: &[Chunk]) -> Vec<String> {
+    let component = TextLog::descriptor_text().component;
+    chunks_of(chunks, EVENTS)
+        .flat_map(|c| {
+            c.iter_component::<Text>(component)
+                .map(|row| row[0].as_str().to_string())
+        })
+        .collect()
+}
+
+fn rms(values: &[(i64, f64)]) -> f64 {
+    (values.iter().map(|(_, v)| v * v).sum::<f64>() / values.len() as f64).sqrt()
+}
+
+fn assert_relative_eq(a: f64, b: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300),
+        "{what}: {a} vs {b}"
+    );
+}
+
+/// The f_perp series have one sample per control step, and their RMS is the summary's.
+fn assert_f_perp_matches(chunks: &[Chunk], steps: u64, rms_estimated: f64, rms_measured: f64) {
+    for (path, expected) in [
+        ("/plots/f_perp/estimated", rms_estimated),
+        ("/plots/f_perp/measured", rms_measured),
+    ] {
+        let values = scalar_series(chunks, path);
+        assert_eq!(values.len() as u64, steps, "{path}: samples vs steps");
+        assert!(
+            values.iter().enumerate().all(|(i, (step, _))| *step == i as i64),
+            "{path}: not one sample at each step 0..{steps}"
+        );
+        assert_relative_eq(rms(&values), expected, path);
+    }
+}
+
+fn run_in_memory(scene_name: &str, sets: &[&str]) -> (Summary, Vec<Chunk>, mechlab::setup::Setup) {
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let setup = prepare(&scene(scene_name), &overrides).unwrap();
+    let (mut recorder, storage) = Recorder::memory(&setup, DEFAULT_RATE_HZ).unwrap();
+    let summary = run(&setup, &mut recorder, None).unwrap();
+    (summary, recording_chunks(storage.take()), setup)
+}
+
+#[test]
+fn recording_holds_the_scene_the_plots_and_the_events() {
+    let (summary, chunks, setup) = run_in_memory("microwave.toml", &["sim.duration=8"]);
+    let paths = entity_paths(&chunks);
+    let mut expected: Vec<String> = [
+        "/world",
+        "/world/mechanism/frame",
+        "/world/mechanism/axis",
+        "/world/mechanism/moving",
+        "/world/mechanism/moving/part",
+        "/world/mechanism/moving/handle",
+        "/world/forces/estimated",
+        "/world/forces/measured",
+        "/world/tangent/estimated",
+        "/world/tangent/true",
+        "/world/handle_path",
+        "/plots/f_perp/estimated",
+        "/plots/f_perp/measured",
+        "/plots/f_along_d/estimated",
+        "/plots/f_along_d/measured",
+        "/plots/opening",
+        "/plots/q",
+        "/plots/q_v",
+        "/plots/tau",
+        EVENTS,
+    ]
+    .map(String::from)
+    .to_vec();
+    for link in &setup.robot.links {
+        expected.push(format!("/world/robot/{}", link.name));
+        expected.extend((0..link.visuals.len()).map(|k| format!("/world/robot/{}/visual_{k}", link.name)));
+    }
+    let levels = 4; // hierarchical with joint centring: force, twist, alignment, null space
+    expected.extend((1..=levels).map(|l| format!("/plots/task_error/level_{l}")));
+    for path in &expected {
+        assert!(paths.contains(path), "{path} missing from {paths:?}");
+    }
+    assert!(!paths.contains(&format!("/plots/task_error/level_{}", levels + 1)));
+
+    assert_f_perp_matches(
+        &chunks,
+        summary.steps,
+        summary.rms_f_perp_estimated,
+        summary.rms_f_perp_measured,
+    );
+    for path in ["/plots/q", "/plots/q_v", "/plots/tau"] {
+        let rows = series(&chunks, path);
+        assert_eq!(rows.len() as u64, summary.steps, "{path}");
+        assert!(
+            rows.iter().all(|(_, joints)| joints.len() == 7),
+            "{path}: one value per joint"
+        );
+    }
+    let opening = scalar_series(&chunks, "/plots/opening");
+    assert!(opening.last().unwrap().1 > 0.03, "the door should be past its latch");
+
+    // The 3D state: at the start, every 1/30 s, and the final state.
+    let frame_every = (1.0 / (DEFAULT_RATE_HZ * setup.scene.sim.dt)).round() as u64;
+    let frames = 1 + summary.steps / frame_every + u64::from(!summary.steps.is_multiple_of(frame_every));
+    let link = format!("/world/robot/{}", setup.robot.links[3].name);
+    assert_eq!(transform_count(&chunks, &link) as u64, frames, "{link}");
+    assert_eq!(transform_count(&chunks, "/world/mechanism/moving") as u64, frames);
+
+    let events = event_texts(&chunks);
+    assert_eq!(events.len(), 3, "{events:?}");
+    assert!(events[0].starts_with("start pose reached"), "{events:?}");
+    assert!(events[1].starts_with("latch released"), "{events:?}");
+    assert!(events[2].starts_with("timeout"), "{events:?}");
+}
+
+#[test]
+fn recorded_file_decodes_and_agrees_with_the_json_summary() {
+    let rrd = output("short.rrd");
+    let (code, stdout, stderr) = mechlab(&[
+        "run",
+        scene("drawer_vertical.toml").to_str().unwrap(),
+        "--set",
+        SHORT,
+        "--json",
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "a 2 s run times out: {stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let msgs = decode_file(&rrd);
+    assert!(
+        msgs.iter().any(|m| m.store_id().kind() == StoreKind::Blueprint),
+        "the file holds no blueprint"
+    );
+    let chunks = recording_chunks(msgs);
+    assert_f_perp_matches(
+        &chunks,
+        summary["steps"].as_u64().unwrap(),
+        summary["rms_f_perp_estimated"].as_f64().unwrap(),
+        summary["rms_f_perp_measured"].as_f64().unwrap(),
+    );
+    std::fs::remove_file(&rrd).unwrap();
+}
+
+#[test]
+fn an_aborted_run_leaves_a_complete_recording_with_the_reason() {
+    let rrd = output("aborted.rrd");
+    let (code, stdout, stderr) = mechlab(&[
+        "run",
+        scene("drawer_vertical.toml").to_str().unwrap(),
+        "--set",
+        "stop.max_force=5",
+        "--json",
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(summary["outcome"], "aborted");
+    let chunks = recording_chunks(decode_file(&rrd));
+    let events = event_texts(&chunks);
+    assert!(
+        events.last().unwrap().starts_with("aborted: measured grasp force"),
+        "{events:?}"
+    );
+    assert_eq!(
+        scalar_series(&chunks, "/plots/f_perp/measured").len() as u64,
+        summary["steps"].as_u64().unwrap()
+    );
+    std::fs::remove_file(&rrd).unwrap();
+}
+
+/// The `--json` summary without its wall time.
+fn json_without_wall_time(stdout: &str) -> serde_json::Value {
+    let mut value: serde_json::Value = serde_json::from_str(stdout).unwrap();
+    value
+        .as_object_mut()
+        .unwrap()
+        .remove("wall_time_s")
+        .expect("a wall time");
+    value
+}
+
+#[test]
+fn recording_does_not_change_the_run() {
+    let rrd = output("unchanged.rrd");
+    let scene = scene("door.toml");
+    let args = ["run", scene.to_str().unwrap(), "--set", "sim.duration=3", "--json"];
+    let (_, plain, _) = mechlab(&args);
+    let mut recorded_args = args.to_vec();
+    recorded_args.extend(["--record", rrd.to_str().unwrap(), "--record-rate", "1000"]);
+    let (_, recorded, stderr) = mechlab(&recorded_args);
+    assert!(rrd.exists(), "{stderr}");
+    assert_eq!(json_without_wall_time(&plain), json_without_wall_time(&recorded));
+    std::fs::remove_file(&rrd).unwrap();
+}
+
+#[test]
+fn recording_flags_are_checked_before_simulating() {
+    let scene = scene("drawer_vertical.toml");
+    let scene = scene.to_str().unwrap();
+    let missing_dir = output("no-such-dir").join("run.rrd");
+    let (code, stdout, stderr) = mechlab(&["run", scene, "--record", missing_dir.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stdout.is_empty(), "simulated anyway: {stdout}");
+    let expected = format!("error: {}: --record: cannot create: ", missing_dir.display());
+    assert!(stderr.starts_with(&expected), "{stderr}");
+
+    let rrd = output("rate.rrd");
+    for rate in ["0", "-5", "inf", "NaN"] {
+        let (code, stdout, stderr) = mechlab(&["run", scene, "--record", rrd.to_str().unwrap(), "--record-rate", rate]);
+        assert_eq!(code, 2, "rate {rate}: {stderr}");
+        assert!(stdout.is_empty(), "rate {rate}: simulated anyway");
+        let expected = format!("error: {}: --record-rate: ", rrd.display());
+        assert!(stderr.starts_with(&expected), "rate {rate}: {stderr}");
+        assert!(!rrd.exists(), "rate {rate}: wrote a recording");
+    }
+
+    let (code, _, stderr) = mechlab(&["run", scene, "--record-rate", "10"]);
+    assert_eq!(code, 2, "--record-rate without --record: {stderr}");
+}
+
+#[test]
+fn an_invalid_scene_writes_no_recording() {
+    let rrd = output("invalid.rrd");
+    let scene = scene("drawer_vertical.toml");
+    let (code, _, stderr) = mechlab(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--set",
+        "mechanism.mass=-1",
+        "--record",
+        rrd.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("mechanism.mass"), "{stderr}");
+    assert!(!rrd.exists(), "a recording was written for an invalid scene");
+}
