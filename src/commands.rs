@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use crate::error::InputError;
-use crate::record::{DEFAULT_RATE_HZ, Recorder};
+use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene};
 use crate::setup::Setup;
@@ -166,6 +166,11 @@ pub fn run_command(args: &RunArgs) -> i32 {
         Ok(setup) => setup,
         Err(e) => return report_input_error(&e),
     };
+    // Check every output before creating any, so that a bad one leaves nothing behind.
+    let rate = args.record_rate.unwrap_or(DEFAULT_RATE_HZ);
+    if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
+        return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
+    }
     let mut trace = match &args.trace {
         Some(path) => match TraceWriter::create(path) {
             Ok(t) => Some(t),
@@ -174,9 +179,14 @@ pub fn run_command(args: &RunArgs) -> i32 {
         None => None,
     };
     let mut recorder = match &args.record {
-        Some(path) => match Recorder::create(path, &setup, args.record_rate.unwrap_or(DEFAULT_RATE_HZ)) {
+        Some(path) => match Recorder::create(path, &setup, rate) {
             Ok(r) => Some(r),
-            Err(e) => return report_input_error(&InputError::new(path, e.flag(), e.to_string())),
+            Err(e) => {
+                if let Some(trace) = &args.trace {
+                    let _ = std::fs::remove_file(trace);
+                }
+                return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
+            }
         },
         None => None,
     };

@@ -1,17 +1,17 @@
 //! The hierarchical controller: strict priorities (eq. 8), task Jacobians of
 //! Table I, and the strategies on the bundled mechanisms.
 
-use std::path::Path;
+mod common;
 
-use mechlab::commands::prepare;
+use common::{Lcg, setup};
+
 use mechlab::control::hierarchy::{JointMatrix, PinvSettings, PrioritySolver};
 use mechlab::control::task::{
     Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
 };
 use mechlab::robot::{JointVector, NJ, RobotModel, Vector6, forward_kinematics, robot_from_urdf};
 use mechlab::run::{Event, NoObserver, Observer, Outcome, Run, StepSample, Summary, run};
-use mechlab::scene::{BUNDLED_URDF, Override};
-use mechlab::setup::Setup;
+use mechlab::scene::BUNDLED_URDF;
 use mechlab::sim::World;
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 
@@ -20,31 +20,9 @@ fn model() -> RobotModel {
     robot_from_urdf(&urdf, "tcp", Isometry3::identity()).unwrap()
 }
 
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn symmetric(&mut self) -> f64 {
-        2.0 * self.uniform() - 1.0
-    }
-    fn configuration(&mut self, model: &RobotModel) -> JointVector {
-        let (lower, upper) = (model.lower_limits(), model.upper_limits());
-        JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (0.15 + 0.7 * self.uniform()))
-    }
-    fn vector<const M: usize>(&mut self) -> SVector<f64, M> {
-        SVector::from_fn(|_, _| self.symmetric())
-    }
-}
-
 /// A random task context: q and q_v near each other, as in control.
 fn context(model: &RobotModel, rng: &mut Lcg) -> TaskContext {
-    let q = rng.configuration(model);
+    let q = rng.configuration(model, 0.15);
     let q_v = q + rng.vector::<NJ>() * 0.05;
     let stiffness = JointVector::from_fn(|i, _| 40.0 + 20.0 * i as f64);
     TaskContext::new(model, &q, &q_v, &stiffness, &PinvSettings::default())
@@ -321,15 +299,9 @@ fn subspaces_and_tasks_are_checked() {
     assert!(Task::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_err());
 }
 
-fn scene_setup(name: &str, sets: &[&str]) -> Setup {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
-    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    prepare(&path, &overrides).unwrap()
-}
-
 #[test]
 fn exploration_force_grows_at_kappa_until_the_drawer_moves() {
-    let s = scene_setup("drawer_vertical.toml", &["sim.duration=1.5"]);
+    let s = setup("drawer_vertical.toml", &["sim.duration=1.5"]);
     let kappa = s.scene.controller.kappa;
     let mut run = Run::new(&s);
     let mut checked = 0;
@@ -364,7 +336,7 @@ fn exploration_force_grows_at_kappa_until_the_drawer_moves() {
 }
 
 fn summary(name: &str, sets: &[&str]) -> Summary {
-    run(&scene_setup(name, sets), &mut NoObserver, None).unwrap()
+    run(&setup(name, sets), &mut NoObserver, None).unwrap()
 }
 
 #[test]
@@ -400,7 +372,7 @@ impl Observer for Events {
 #[test]
 fn unknown_mechanisms_open_with_the_velocity_filter() {
     for name in ["drawer.toml", "door.toml", "microwave.toml"] {
-        let s = scene_setup(name, &[]);
+        let s = setup(name, &[]);
         assert!(
             matches!(
                 s.scene.controller.estimator,
@@ -444,7 +416,7 @@ fn every_orientation_and_nullspace_mode_opens_the_drawer() {
 #[test]
 fn start_orientation_is_the_hold_target() {
     // With `hold` orientation and nothing to explore against, q_v keeps the tool's start orientation.
-    let s = scene_setup("drawer.toml", &["controller.orientation=hold", "sim.duration=2"]);
+    let s = setup("drawer.toml", &["controller.orientation=hold", "sim.duration=2"]);
     let mut run = Run::new(&s);
     for _ in 0..2000 {
         run.advance();

@@ -1,44 +1,16 @@
 //! The simulation core: kinematics against Rapier and finite differences,
 //! gravity compensation, indirect force sensing, the latch, scene validation.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-use mechlab::commands::prepare;
+use common::{Lcg, mechlab, root, scene, scratch, setup};
 use mechlab::control::{ControlError, Controller, Diagnostics, Measurement};
 use mechlab::robot::{JointVector, NJ, forward_kinematics, gravity_torques, mass_matrix_diagonal, tcp_jacobian};
 use mechlab::run::Run;
-use mechlab::scene::{Latch, Override};
+use mechlab::scene::Latch;
 use mechlab::setup::Setup;
 use mechlab::sim::World;
 use nalgebra::{Isometry3, Vector3};
-
-fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
-}
-
-fn setup(name: &str, sets: &[&str]) -> Setup {
-    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    prepare(&scene(name), &overrides).unwrap()
-}
-
-/// A small deterministic generator for random configurations.
-struct Lcg(u64);
-
-impl Lcg {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn configuration(&mut self, setup: &Setup) -> JointVector {
-        let (lower, upper) = (setup.robot.lower_limits(), setup.robot.upper_limits());
-        JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (0.1 + 0.8 * self.uniform()))
-    }
-}
 
 fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     (
@@ -53,7 +25,7 @@ fn link_poses_agree_with_rapier_at_random_configurations() {
     let mut rng = Lcg(7);
     for _ in 0..10 {
         let mut s = base.clone();
-        s.q0 = rng.configuration(&base);
+        s.q0 = rng.configuration(&base.robot, 0.1);
         let world = World::new(&s);
         let measured = world.measure();
         assert!(
@@ -76,7 +48,7 @@ fn jacobian_matches_finite_differences() {
     let mut rng = Lcg(11);
     let h = 1e-6;
     for _ in 0..20 {
-        let q = rng.configuration(&s);
+        let q = rng.configuration(&s.robot, 0.1);
         let jac = tcp_jacobian(&s.robot, &forward_kinematics(&s.robot, &q));
         for i in 0..NJ {
             let mut plus = q;
@@ -111,7 +83,7 @@ fn gravity_torques_are_the_gradient_of_potential_energy() {
     };
     let mut rng = Lcg(3);
     for _ in 0..20 {
-        let q = rng.configuration(&s);
+        let q = rng.configuration(&s.robot, 0.1);
         let tau = gravity_torques(&s.robot, &forward_kinematics(&s.robot, &q), &g);
         for i in 0..NJ {
             let mut plus = q;
@@ -278,18 +250,9 @@ fn latch_force_rises_to_release_and_vanishes_beyond() {
     assert_eq!(latch.force(0.2), 0.0);
 }
 
-fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn bundled_scenes_pass_check() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let dir = root().join("scenes");
     let mut scenes: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path().display().to_string())
@@ -305,7 +268,7 @@ fn bundled_scenes_pass_check() {
 
 #[test]
 fn broken_scenes_exit_2_naming_the_key() {
-    let dir = tempdir();
+    let dir = scratch("broken-scenes");
     let good = std::fs::read_to_string(scene("drawer_vertical.toml")).unwrap();
     let cases = [
         (
@@ -338,10 +301,4 @@ fn broken_scenes_exit_2_naming_the_key() {
         let expected = format!("error: {}: {key}: ", path.display());
         assert!(stderr.starts_with(&expected), "{name}: {stderr}");
     }
-}
-
-fn tempdir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mechlab-core-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }

@@ -2,95 +2,29 @@
 //! with the run's summary, that recording leaves the run's numbers alone, and
 //! the errors of the recording flags.
 
+mod common;
+
+use common::{chunks_of, decode_file, event_texts, mechlab, recording_chunks, scalar_series, scene, series};
+
 use std::collections::BTreeSet;
-use std::fs::File;
-use std::io::BufReader;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use mechlab::commands::prepare;
 use mechlab::record::{DEFAULT_RATE_HZ, EVENTS, Recorder, STEP};
 use mechlab::run::{Summary, run};
 use mechlab::scene::Override;
-use rerun::components::{Scalar, Text};
-use rerun::external::re_log_encoding::DecoderApp;
-use rerun::log::{Chunk, LogMsg};
-use rerun::{Scalars, StoreKind, TextLog, Transform3D};
+use rerun::log::Chunk;
+use rerun::{StoreKind, Transform3D};
 
 /// A short run: enough steps for several plot batches and 3D frames.
 const SHORT: &str = "sim.duration=2";
-
-fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
-}
 
 fn output(name: &str) -> PathBuf {
     Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("recording-{}-{name}", std::process::id()))
 }
 
-fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-/// The chunks of the recording (not the blueprint) among `msgs`.
-fn recording_chunks(msgs: impl IntoIterator<Item = LogMsg>) -> Vec<Chunk> {
-    msgs.into_iter()
-        .filter_map(|msg| match msg {
-            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Recording => {
-                Some(Chunk::from_arrow_msg(&arrow).unwrap())
-            }
-            _ => None,
-        })
-        .collect()
-}
-
-fn decode_file(path: &Path) -> Vec<LogMsg> {
-    DecoderApp::decode_lazy(BufReader::new(File::open(path).unwrap()))
-        .map(|msg| msg.unwrap())
-        .collect()
-}
-
 fn entity_paths(chunks: &[Chunk]) -> BTreeSet<String> {
     chunks.iter().map(|c| c.entity_path().to_string()).collect()
-}
-
-fn chunks_of<'a>(chunks: &'a [Chunk], path: &'a str) -> impl Iterator<Item = &'a Chunk> + 'a {
-    chunks.iter().filter(move |c| c.entity_path().to_string() == path)
-}
-
-/// The scalar series at `path`: (step, values of the step), in step order.
-fn series(chunks: &[Chunk], path: &str) -> Vec<(i64, Vec<f64>)> {
-    let component = Scalars::descriptor_scalars().component;
-    let mut rows: Vec<(i64, Vec<f64>)> = chunks_of(chunks, path)
-        .filter(|c| !c.is_static())
-        .flat_map(|c| {
-            let steps = c
-                .iter_component_indices(STEP.into(), component)
-                .map(|(t, _)| t.as_i64());
-            let values = c
-                .iter_component::<Scalar>(component)
-                .map(|row| row.iter().map(|s| s.0.0).collect::<Vec<f64>>());
-            steps.zip(values).collect::<Vec<_>>()
-        })
-        .collect();
-    rows.sort_by_key(|(step, _)| *step);
-    rows
-}
-
-/// The single-valued series at `path`, in step order.
-fn scalar_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64)> {
-    series(chunks, path)
-        .into_iter()
-        .map(|(step, values)| {
-            assert_eq!(values.len(), 1, "{path} step {step}: {values:?}");
-            (step, values[0])
-        })
-        .collect()
 }
 
 /// How many times the entity at `path` was moved (temporal transforms).
@@ -100,16 +34,6 @@ fn transform_count(chunks: &[Chunk], path: &str) -> usize {
         .filter(|c| !c.is_static())
         .map(|c| c.iter_component_indices(STEP.into(), component).count())
         .sum()
-}
-
-fn event_texts(chunks: &[Chunk]) -> Vec<String> {
-    let component = TextLog::descriptor_text().component;
-    chunks_of(chunks, EVENTS)
-        .flat_map(|c| {
-            c.iter_component::<Text>(component)
-                .map(|row| row[0].as_str().to_string())
-        })
-        .collect()
 }
 
 fn rms(values: &[(i64, f64)]) -> f64 {

@@ -1,33 +1,18 @@
 //! Bad input is refused clearly; unstable and unsafe runs stop and say why;
 //! Ctrl-C ends a run cleanly; the same input gives the same numbers.
 
+mod common;
+
+use common::{decode_file, event_texts, mechlab, recording_chunks, root, scalar_series, scratch, setup};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use mechlab::run::{NoObserver, Outcome, run};
-use mechlab::scene::{Override, Scene};
+use mechlab::scene::Scene;
 use mechlab::setup::Setup;
 use proptest::prelude::*;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mechlab-robustness-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Each file in tests/invalid names, on its first line, the key its error must name.
 #[test]
@@ -58,12 +43,22 @@ fn every_invalid_scene_exits_2_naming_its_key_and_writes_nothing() {
         );
 
         let trace = out.join("trace.csv");
-        let (code, stdout, stderr) = mechlab(&["run", path, "--json", "--trace", trace.to_str().unwrap()]);
+        let rrd = out.join("run.rrd");
+        let (code, stdout, stderr) = mechlab(&[
+            "run",
+            path,
+            "--json",
+            "--trace",
+            trace.to_str().unwrap(),
+            "--record",
+            rrd.to_str().unwrap(),
+        ]);
         assert_eq!(code, 2, "{path}: run exited {code}: {stderr}");
         assert!(stderr.starts_with(&expected), "{path}: {stderr}");
         assert!(!stderr.contains("panicked"), "{path}: {stderr}");
         assert!(stdout.is_empty(), "{path}: printed {stdout}");
         assert!(!trace.exists(), "{path}: wrote a trace");
+        assert!(!rrd.exists(), "{path}: wrote a recording");
     }
 }
 
@@ -91,11 +86,6 @@ fn bad_set_values_exit_2_naming_the_key() {
     }
 }
 
-fn setup(name: &str, sets: &[&str]) -> Setup {
-    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    Setup::new(Scene::load(&root().join("scenes").join(name), &overrides).unwrap()).unwrap()
-}
-
 fn trace_rows(path: &Path) -> Vec<csv::StringRecord> {
     let mut reader = csv::Reader::from_path(path).unwrap();
     assert_eq!(reader.headers().unwrap().len(), 52);
@@ -103,9 +93,10 @@ fn trace_rows(path: &Path) -> Vec<csv::StringRecord> {
 }
 
 #[test]
-fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace() {
+fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace_and_recording() {
     let dir = scratch("diverged");
     let trace = dir.join("trace.csv");
+    let rrd = dir.join("run.rrd");
     let scene = root().join("scenes/drawer_vertical.toml");
     let (code, stdout, stderr) = mechlab(&[
         "run",
@@ -113,6 +104,8 @@ fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace() {
         "--json",
         "--trace",
         trace.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
         "--set",
         "robot.stiffness=5000",
         "--set",
@@ -128,8 +121,19 @@ fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace() {
         summary["abort_reason"].as_str().is_some_and(|r| !r.is_empty()),
         "{summary}"
     );
-    let rows = trace_rows(&trace);
-    assert_eq!(rows.len() as u64, summary["steps"].as_u64().unwrap());
+    let steps = summary["steps"].as_u64().unwrap();
+    assert_eq!(trace_rows(&trace).len() as u64, steps);
+    assert_recording_complete(&rrd, steps, "diverged: ");
+}
+
+/// The recording decodes to its end, has a sample per step and ends with the event.
+fn assert_recording_complete(rrd: &Path, steps: u64, last_event: &str) {
+    let chunks = recording_chunks(decode_file(rrd));
+    for path in ["/plots/f_perp/estimated", "/plots/f_perp/measured"] {
+        assert_eq!(scalar_series(&chunks, path).len() as u64, steps, "{path}");
+    }
+    let events = event_texts(&chunks);
+    assert!(events.last().is_some_and(|e| e.starts_with(last_event)), "{events:?}");
 }
 
 #[test]
@@ -169,6 +173,7 @@ fn torques_held_at_their_limits_abort_the_run() {
 fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
     let dir = scratch("interrupt");
     let trace = dir.join("trace.csv");
+    let rrd = dir.join("run.rrd");
     let scene = root().join("scenes/door.toml");
     let child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
         .args([
@@ -178,7 +183,7 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
             "--trace",
             trace.to_str().unwrap(),
         ])
-        .args(["--set", "sim.duration=3000"])
+        .args(["--record", rrd.to_str().unwrap(), "--set", "sim.duration=3000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -200,6 +205,7 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
     assert!(steps > 0);
     assert_eq!(rows.len() as u64, steps, "the trace stops short of the last step");
     assert!(rows.iter().all(|r| r.len() == 52));
+    assert_recording_complete(&rrd, steps, "aborted: interrupted");
 }
 
 /// The JSON summary without the measured wall time.

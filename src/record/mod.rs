@@ -192,10 +192,17 @@ fn set_time(stream: &RecordingStream, t: f64, steps: u64) {
 }
 
 /// The stream's settings: application `mechlab`, the recording named after the scene, the blueprint.
-fn builder(setup: &Setup, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(RecordError::Rate(rate_hz));
+/// Checks a 3D frame rate [Hz].
+pub fn check_rate(rate_hz: f64) -> Result<(), RecordError> {
+    if rate_hz.is_finite() && rate_hz > 0.0 {
+        Ok(())
+    } else {
+        Err(RecordError::Rate(rate_hz))
     }
+}
+
+fn builder(setup: &Setup, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
+    check_rate(rate_hz)?;
     let scene = &setup.scene;
     Ok(RecordingStreamBuilder::new("mechlab")
         .enabled(true)

@@ -1,0 +1,145 @@
+//! Helpers shared by the integration tests: the CLI, bundled scenes, scratch
+//! folders, random configurations and decoding of recordings.
+#![allow(dead_code)] // each test binary uses a different part
+
+use std::fs::File;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mechlab::commands::prepare;
+use mechlab::record::{EVENTS, STEP};
+use mechlab::robot::{JointVector, RobotModel};
+use mechlab::scene::Override;
+use mechlab::setup::Setup;
+use rerun::components::{Scalar, Text};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{Scalars, StoreKind, TextLog};
+
+/// Runs the `mechlab` binary: (exit code, stdout, stderr).
+pub fn mechlab(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The repository root.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A bundled scene file.
+pub fn scene(name: &str) -> PathBuf {
+    root().join("scenes").join(name)
+}
+
+/// A bundled scene with `--set`-style overrides, ready to run.
+pub fn setup(name: &str, sets: &[&str]) -> Setup {
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    prepare(&scene(name), &overrides).unwrap()
+}
+
+/// A fresh, empty folder for one test.
+pub fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mechlab-test-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A small deterministic generator of random numbers and configurations.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn symmetric(&mut self) -> f64 {
+        2.0 * self.uniform() - 1.0
+    }
+
+    /// A vector of M values uniform in [-1, 1).
+    pub fn vector<const M: usize>(&mut self) -> nalgebra::SVector<f64, M> {
+        nalgebra::SVector::from_fn(|_, _| self.symmetric())
+    }
+
+    /// A configuration inside the joint limits, `margin` (a fraction of each range) away from them.
+    pub fn configuration(&mut self, model: &RobotModel, margin: f64) -> JointVector {
+        let (lower, upper) = (model.lower_limits(), model.upper_limits());
+        JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (margin + (1.0 - 2.0 * margin) * self.uniform()))
+    }
+}
+
+/// The chunks of the recording (not the blueprint) among `msgs`.
+pub fn recording_chunks(msgs: impl IntoIterator<Item = LogMsg>) -> Vec<Chunk> {
+    msgs.into_iter()
+        .filter_map(|msg| match msg {
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Recording => {
+                Some(Chunk::from_arrow_msg(&arrow).unwrap())
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// Every message of an .rrd file; fails the test if the file does not decode to its end.
+pub fn decode_file(path: &Path) -> Vec<LogMsg> {
+    DecoderApp::decode_lazy(BufReader::new(File::open(path).unwrap()))
+        .map(|msg| msg.unwrap())
+        .collect()
+}
+
+pub fn chunks_of<'a>(chunks: &'a [Chunk], path: &'a str) -> impl Iterator<Item = &'a Chunk> + 'a {
+    chunks.iter().filter(move |c| c.entity_path().to_string() == path)
+}
+
+/// The scalar series at `path`: (step, values of the step), in step order.
+pub fn series(chunks: &[Chunk], path: &str) -> Vec<(i64, Vec<f64>)> {
+    let component = Scalars::descriptor_scalars().component;
+    let mut rows: Vec<(i64, Vec<f64>)> = chunks_of(chunks, path)
+        .filter(|c| !c.is_static())
+        .flat_map(|c| {
+            let steps = c
+                .iter_component_indices(STEP.into(), component)
+                .map(|(t, _)| t.as_i64());
+            let values = c
+                .iter_component::<Scalar>(component)
+                .map(|row| row.iter().map(|s| s.0.0).collect::<Vec<f64>>());
+            steps.zip(values).collect::<Vec<_>>()
+        })
+        .collect();
+    rows.sort_by_key(|(step, _)| *step);
+    rows
+}
+
+/// The single-valued series at `path`, in step order.
+pub fn scalar_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64)> {
+    series(chunks, path)
+        .into_iter()
+        .map(|(step, values)| {
+            assert_eq!(values.len(), 1, "{path} step {step}: {values:?}");
+            (step, values[0])
+        })
+        .collect()
+}
+
+/// The texts of the event log, in order.
+pub fn event_texts(chunks: &[Chunk]) -> Vec<String> {
+    let component = TextLog::descriptor_text().component;
+    chunks_of(chunks, EVENTS)
+        .flat_map(|c| {
+            c.iter_component::<Text>(component)
+                .map(|row| row[0].as_str().to_string())
+        })
+        .collect()
+}
