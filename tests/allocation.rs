@@ -1,5 +1,5 @@
-//! The per-tick robot-side code allocates nothing: controller ticks (both
-//! strategies), the impedance law and the sensing of the simulated world.
+//! The per-tick code allocates nothing: controller ticks (both strategies),
+//! the impedance law, the sensing of the simulated world and the metrics.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -10,9 +10,10 @@ use mechlab::control::Measurement;
 use mechlab::control::impedance::JointImpedance;
 use mechlab::control::strategy::build_controller;
 use mechlab::robot::JointVector;
-use mechlab::run::strategy_config;
+use mechlab::run::{estimated_force, perpendicular, strategy_config};
 use mechlab::scene::Override;
 use mechlab::sim::World;
+use nalgebra::Vector3;
 
 struct Counting;
 
@@ -89,7 +90,9 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
             let m = world.measure();
             std::hint::black_box((world.mechanism_state(), world.grasp_force()));
             std::hint::black_box(impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
+            let f = estimated_force(&setup.robot, &m.q, &setup.q0, &setup.scene.robot.stiffness);
+            std::hint::black_box(perpendicular(&f, &Vector3::z()));
         }
     });
-    assert_eq!(n, 0, "sensing and impedance: {n} allocations in 100 steps");
+    assert_eq!(n, 0, "sensing, impedance and metrics: {n} allocations in 100 steps");
 }
