@@ -11,7 +11,7 @@ use crate::control::impedance::JointImpedance;
 use crate::control::strategy::{StrategyConfig, build_controller};
 use crate::control::task::transpose_pinv;
 use crate::control::{Controller, Diagnostics};
-use crate::robot::{JointVector, NJ, RobotModel, forward_kinematics, tcp_jacobian};
+use crate::robot::{JointVector, LinkPoses, NJ, RobotModel, forward_kinematics, tcp_jacobian};
 use crate::scene::strategy_name;
 use crate::setup::Setup;
 use crate::sim::World;
@@ -185,14 +185,15 @@ impl MovingAverage {
     }
 }
 
-/// The estimated tool force (J(q)^T)^+ K (q_v - q), translational part.
+/// The estimated tool force (J(q)^T)^+ K (q_v - q), translational part, with
+/// `poses` the forward kinematics at q.
 pub fn estimated_force(
     model: &RobotModel,
+    poses: &LinkPoses,
     q: &JointVector,
     q_v: &JointVector,
     stiffness: &JointVector,
 ) -> Vector3<f64> {
-    let poses = forward_kinematics(model, q);
     let pinv = transpose_pinv(&tcp_jacobian(model, &poses), &Default::default());
     (pinv * stiffness.component_mul(&(q_v - q)))
         .fixed_rows::<3>(0)
@@ -308,7 +309,8 @@ impl<'a> Run<'a> {
         self.world.step(&command.torque);
         self.step += 1;
         let f_meas = self.world.grasp_force();
-        let f_est = estimated_force(model, &measured.q, &self.q_v, &self.impedance.stiffness);
+        let poses = forward_kinematics(model, &measured.q);
+        let f_est = estimated_force(model, &poses, &measured.q, &self.q_v, &self.impedance.stiffness);
         let sample = StepSample {
             step: self.step - 1,
             t,
@@ -316,7 +318,7 @@ impl<'a> Run<'a> {
             q_v: self.q_v,
             qd: measured.qd,
             tau: command.torque,
-            tcp: forward_kinematics(model, &measured.q).tcp,
+            tcp: poses.tcp,
             f_est,
             f_meas,
             d: self.controller.diagnostics().direction,

@@ -9,7 +9,7 @@ use mechlab::commands::prepare;
 use mechlab::control::Measurement;
 use mechlab::control::impedance::JointImpedance;
 use mechlab::control::strategy::build_controller;
-use mechlab::robot::JointVector;
+use mechlab::robot::{JointVector, forward_kinematics};
 use mechlab::run::{estimated_force, perpendicular, strategy_config};
 use mechlab::scene::Override;
 use mechlab::sim::World;
@@ -90,7 +90,8 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
             let m = world.measure();
             std::hint::black_box((world.mechanism_state(), world.grasp_force()));
             std::hint::black_box(impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
-            let f = estimated_force(&setup.robot, &m.q, &setup.q0, &setup.scene.robot.stiffness);
+            let poses = forward_kinematics(&setup.robot, &m.q);
+            let f = estimated_force(&setup.robot, &poses, &m.q, &setup.q0, &setup.scene.robot.stiffness);
             std::hint::black_box(perpendicular(&f, &Vector3::z()));
         }
     });
