@@ -10,15 +10,18 @@ use mechlab::control::strategy::build_controller;
 use mechlab::robot::JointVector;
 use mechlab::run::strategy_config;
 use mechlab::scene::Override;
+use mechlab::setup::AnySetup;
 
 fn bench_tick(c: &mut Criterion) {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/door.toml");
     for strategy in ["hierarchical", "conflicting"] {
-        let setup = prepare(
+        let AnySetup::Seven(setup) = prepare(
             &scene,
             &[Override::parse(&format!("controller.strategy={strategy}")).unwrap()],
         )
-        .unwrap();
+        .unwrap() else {
+            panic!("the bundled LWR has 7 joints")
+        };
         let mut controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
         let measured = Measurement {
             q: setup.q0 + JointVector::repeat(0.01),

@@ -8,18 +8,22 @@ use mechlab::commands::prepare;
 use mechlab::control::impedance::JointImpedance;
 use mechlab::run::Run;
 use mechlab::scene::Override;
+use mechlab::setup::AnySetup;
 use mechlab::sim::World;
 
 fn bench_step(c: &mut Criterion) {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/drawer_vertical.toml");
-    let setup = prepare(&scene, &[Override::parse("controller.strategy=hold").unwrap()]).unwrap();
+    let AnySetup::Seven(setup) = prepare(&scene, &[Override::parse("controller.strategy=hold").unwrap()]).unwrap()
+    else {
+        panic!("the bundled LWR has 7 joints")
+    };
 
     let mut run = Run::new(&setup);
     c.bench_function("drawer_vertical/full step (hold)", |b| b.iter(|| run.advance()));
 
     let mut world = World::new(&setup);
     let impedance = JointImpedance {
-        stiffness: setup.scene.robot.stiffness,
+        stiffness: setup.stiffness,
         damping_ratio: setup.scene.robot.damping_ratio,
         gravity: setup.scene.sim.gravity,
         effort_limits: setup.robot.effort_limits(),

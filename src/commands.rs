@@ -7,11 +7,12 @@ use std::sync::{Arc, OnceLock};
 
 use crate::error::InputError;
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
-use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
+use crate::run::{Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene};
-use crate::setup::Setup;
+use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
 use crate::trace::TraceWriter;
+use crate::with_setup;
 
 /// Exit code of a run that opened its mechanism (sweep: every run opened).
 pub const EXIT_OPENED: i32 = 0;
@@ -46,8 +47,8 @@ pub fn parse_overrides(scene: &Path, sets: &[String]) -> Result<Vec<Override>, I
 }
 
 /// Loads, overrides and fully validates a scene (URDF and start pose included).
-pub fn prepare(scene: &Path, overrides: &[Override]) -> Result<Setup, InputError> {
-    Setup::new(Scene::load(scene, overrides)?)
+pub fn prepare(scene: &Path, overrides: &[Override]) -> Result<AnySetup, InputError> {
+    AnySetup::new(Scene::load(scene, overrides)?)
 }
 
 /// The Ctrl-C flag, installed once per process.
@@ -83,7 +84,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(setup: &Setup) -> Option<Self> {
+    fn new<const N: usize>(setup: &Setup<N>) -> Option<Self> {
         if !std::io::stderr().is_terminal() {
             return None;
         }
@@ -101,8 +102,8 @@ impl Progress {
     }
 }
 
-impl Observer for Progress {
-    fn step(&mut self, sample: &StepSample, _world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for Progress {
+    fn step(&mut self, sample: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
         if sample.step.is_multiple_of(self.every) {
             self.bar.set_position((sample.t * 1000.0) as u64);
         }
@@ -111,10 +112,6 @@ impl Observer for Progress {
 
     fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
         self.bar.finish_and_clear();
-        Ok(())
-    }
-
-    fn event(&mut self, _t: f64, _event: &Event) -> std::io::Result<()> {
         Ok(())
     }
 }
@@ -162,24 +159,28 @@ pub fn describe(summary: &Summary) -> String {
 
 /// `mechlab run`: returns the exit code.
 pub fn run_command(args: &RunArgs) -> i32 {
-    let setup = match parse_overrides(&args.scene, &args.sets).and_then(|o| prepare(&args.scene, &o)) {
-        Ok(setup) => setup,
-        Err(e) => return report_input_error(&e),
-    };
+    match parse_overrides(&args.scene, &args.sets).and_then(|o| prepare(&args.scene, &o)) {
+        Ok(setup) => with_setup!(&setup, s => run_prepared(s, args)),
+        Err(e) => report_input_error(&e),
+    }
+}
+
+/// `mechlab run` of a set-up scene: the outputs, the run, the summary; returns the exit code.
+fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs) -> i32 {
     // Check every output before creating any, so that a bad one leaves nothing behind.
     let rate = args.record_rate.unwrap_or(DEFAULT_RATE_HZ);
     if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
         return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
     }
     let mut trace = match &args.trace {
-        Some(path) => match TraceWriter::create(path) {
+        Some(path) => match TraceWriter::create(path, N) {
             Ok(t) => Some(t),
             Err(e) => return report_input_error(&InputError::new(path, "--trace", format!("cannot create: {e}"))),
         },
         None => None,
     };
     let mut recorder = match &args.record {
-        Some(path) => match Recorder::create(path, &setup, rate) {
+        Some(path) => match Recorder::create(path, setup, rate) {
             Ok(r) => Some(r),
             Err(e) => {
                 if let Some(trace) = &args.trace {
@@ -190,8 +191,8 @@ pub fn run_command(args: &RunArgs) -> i32 {
         },
         None => None,
     };
-    let mut progress = Progress::new(&setup);
-    let mut observers: Vec<&mut dyn Observer> = Vec::new();
+    let mut progress = Progress::new(setup);
+    let mut observers: Vec<&mut dyn Observer<N>> = Vec::new();
     if let Some(t) = trace.as_mut() {
         observers.push(t);
     }
@@ -202,7 +203,7 @@ pub fn run_command(args: &RunArgs) -> i32 {
         observers.push(p);
     }
     let interrupt = interrupt_flag();
-    let summary = match run(&setup, &mut Observers(observers), Some(&interrupt)) {
+    let summary = match run(setup, &mut Observers(observers), Some(&interrupt)) {
         Ok(summary) => summary,
         Err(e) => {
             eprintln!("error: {}: output: {e}", args.scene.display());
@@ -210,7 +211,7 @@ pub fn run_command(args: &RunArgs) -> i32 {
         }
     };
     if args.json {
-        emit(&serde_json::to_string(&summary).expect("a summary serialises"));
+        emit(&summary.to_json());
     } else {
         emit(&describe(&summary));
     }
@@ -228,7 +229,17 @@ pub fn check_command(scenes: &[PathBuf]) -> i32 {
     let mut code = EXIT_OPENED;
     for scene in scenes {
         match prepare(scene, &[]) {
-            Ok(setup) => emit(&format!("ok: {} ({})", scene.display(), setup.scene.name)),
+            Ok(setup) => emit(&format!(
+                "ok: {} ({}): q0 = [{}]",
+                scene.display(),
+                setup.scene().name,
+                setup
+                    .q0()
+                    .iter()
+                    .map(|q| format!("{q:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
             Err(e) => code = report_input_error(&e),
         }
     }

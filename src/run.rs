@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use crate::control::impedance::JointImpedance;
 use crate::control::strategy::{StrategyConfig, build_controller};
 use crate::control::task::transpose_pinv;
-use crate::control::{Controller, Diagnostics};
-use crate::robot::{JointVector, LinkPoses, NJ, RobotModel, forward_kinematics, tcp_jacobian};
+use crate::control::{ControlError, Controller, Diagnostics};
+use crate::robot::{JointVector, LinkPoses, RobotModel, forward_kinematics, tcp_jacobian};
 use crate::scene::strategy_name;
 use crate::setup::Setup;
 use crate::sim::World;
@@ -42,6 +42,27 @@ pub struct Summary {
     pub rms_f_perp_measured: f64,
     pub peak_force_measured: f64,
     pub wall_time_s: f64,
+    /// The start configuration used, one angle per joint (interface.md section 4).
+    /// Not a CSV column (a list); [`Summary::to_json`] writes it last.
+    #[serde(skip)]
+    pub q0: Vec<f64>,
+}
+
+impl Summary {
+    /// The `--json` object: the fields in declaration order, then `q0`.
+    pub fn to_json(&self) -> String {
+        #[derive(Serialize)]
+        struct WithStart<'a> {
+            #[serde(flatten)]
+            summary: &'a Summary,
+            q0: &'a [f64],
+        }
+        serde_json::to_string(&WithStart {
+            summary: self,
+            q0: &self.q0,
+        })
+        .expect("a summary serialises")
+    }
 }
 
 /// Something worth telling in the event log.
@@ -70,15 +91,15 @@ impl std::fmt::Display for Event {
 
 /// Everything known about one control step (row `step` of the trace).
 #[derive(Clone, Copy, Debug)]
-pub struct StepSample {
+pub struct StepSample<const N: usize> {
     pub step: u64,
     /// Time at the start of the step [s].
     pub t: f64,
-    pub q: JointVector,
-    pub q_v: JointVector,
-    pub qd: JointVector,
+    pub q: JointVector<N>,
+    pub q_v: JointVector<N>,
+    pub qd: JointVector<N>,
     /// Commanded joint torque including gravity compensation.
-    pub tau: JointVector,
+    pub tau: JointVector<N>,
     pub tcp: Isometry3<f64>,
     /// (J^T)^+ K (q_v - q), translational part (what the robot estimates).
     pub f_est: Vector3<f64>,
@@ -96,11 +117,11 @@ pub struct StepSample {
 }
 
 /// Receives what a run produces (trace, recording, progress).
-pub trait Observer {
-    fn start(&mut self, _setup: &Setup, _world: &World) -> std::io::Result<()> {
+pub trait Observer<const N: usize> {
+    fn start(&mut self, _setup: &Setup<N>, _world: &World<N>) -> std::io::Result<()> {
         Ok(())
     }
-    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()>;
+    fn step(&mut self, sample: &StepSample<N>, world: &World<N>) -> std::io::Result<()>;
     fn event(&mut self, _t: f64, _event: &Event) -> std::io::Result<()> {
         Ok(())
     }
@@ -112,20 +133,20 @@ pub trait Observer {
 /// An observer that keeps nothing.
 pub struct NoObserver;
 
-impl Observer for NoObserver {
-    fn step(&mut self, _sample: &StepSample, _world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for NoObserver {
+    fn step(&mut self, _sample: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
         Ok(())
     }
 }
 
 /// Forwards to several observers.
-pub struct Observers<'a>(pub Vec<&'a mut dyn Observer>);
+pub struct Observers<'a, const N: usize>(pub Vec<&'a mut dyn Observer<N>>);
 
-impl Observer for Observers<'_> {
-    fn start(&mut self, setup: &Setup, world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for Observers<'_, N> {
+    fn start(&mut self, setup: &Setup<N>, world: &World<N>) -> std::io::Result<()> {
         self.0.iter_mut().try_for_each(|o| o.start(setup, world))
     }
-    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()> {
+    fn step(&mut self, sample: &StepSample<N>, world: &World<N>) -> std::io::Result<()> {
         self.0.iter_mut().try_for_each(|o| o.step(sample, world))
     }
     fn event(&mut self, t: f64, event: &Event) -> std::io::Result<()> {
@@ -186,18 +207,21 @@ impl MovingAverage {
 }
 
 /// The estimated tool force (J(q)^T)^+ K (q_v - q), translational part, with
-/// `poses` the forward kinematics at q.
-pub fn estimated_force(
-    model: &RobotModel,
-    poses: &LinkPoses,
-    q: &JointVector,
-    q_v: &JointVector,
-    stiffness: &JointVector,
+/// `poses` the forward kinematics at q; NaN where the pseudo-inverse cannot be
+/// formed (a non-finite state, which the divergence check then reports).
+pub fn estimated_force<const N: usize>(
+    model: &RobotModel<N>,
+    poses: &LinkPoses<N>,
+    q: &JointVector<N>,
+    q_v: &JointVector<N>,
+    stiffness: &JointVector<N>,
 ) -> Vector3<f64> {
-    let pinv = transpose_pinv(&tcp_jacobian(model, &poses), &Default::default());
-    (pinv * stiffness.component_mul(&(q_v - q)))
-        .fixed_rows::<3>(0)
-        .into_owned()
+    match transpose_pinv(&tcp_jacobian(model, poses), &Default::default()) {
+        Ok(pinv) => (pinv * stiffness.component_mul(&(q_v - q)))
+            .fixed_rows::<3>(0)
+            .into_owned(),
+        Err(_) => Vector3::repeat(f64::NAN),
+    }
 }
 
 /// Magnitude of the part of `force` orthogonal to the unit `tangent`.
@@ -206,12 +230,12 @@ pub fn perpendicular(force: &Vector3<f64>, tangent: &Vector3<f64>) -> f64 {
 }
 
 /// The controller configuration a set-up scene describes.
-pub fn strategy_config(setup: &Setup) -> StrategyConfig {
+pub fn strategy_config<const N: usize>(setup: &Setup<N>) -> StrategyConfig<N> {
     let c = &setup.scene.controller;
     StrategyConfig {
         kind: c.strategy,
         dt: setup.scene.sim.dt,
-        stiffness: setup.scene.robot.stiffness,
+        stiffness: setup.stiffness,
         kappa: c.kappa,
         orientation: c.orientation,
         orientation_gain: c.orientation_gain,
@@ -224,34 +248,34 @@ pub fn strategy_config(setup: &Setup) -> StrategyConfig {
 }
 
 /// A run in progress: the model/data split of one simulation.
-pub struct Run<'a> {
-    setup: &'a Setup,
-    world: World,
-    controller: Box<dyn Controller>,
-    impedance: JointImpedance,
-    q_v: JointVector,
+pub struct Run<'a, const N: usize> {
+    setup: &'a Setup<N>,
+    world: World<N>,
+    controller: Box<dyn Controller<N>>,
+    impedance: JointImpedance<N>,
+    q_v: JointVector<N>,
     step: u64,
     sum_sq_est: f64,
     sum_sq_meas: f64,
     /// The measured grasp force over the last `FORCE_WINDOW_S`, for the safety stop and the peak.
     grasp_force: MovingAverage,
     peak: f64,
-    saturated_steps: [u64; NJ],
+    saturated_steps: [u64; N],
     latch_released: bool,
 }
 
-impl<'a> Run<'a> {
+impl<'a, const N: usize> Run<'a, N> {
     /// A run of the scene's own strategy.
-    pub fn new(setup: &'a Setup) -> Self {
+    pub fn new(setup: &'a Setup<N>) -> Self {
         let controller = build_controller(strategy_config(setup), setup.robot.clone(), &setup.q0);
         Run::with_controller(setup, controller)
     }
 
     /// A run in which `controller` moves q_v instead of the scene's strategy.
-    pub fn with_controller(setup: &'a Setup, controller: Box<dyn Controller>) -> Self {
+    pub fn with_controller(setup: &'a Setup<N>, controller: Box<dyn Controller<N>>) -> Self {
         let scene = &setup.scene;
         let impedance = JointImpedance {
-            stiffness: scene.robot.stiffness,
+            stiffness: setup.stiffness,
             damping_ratio: scene.robot.damping_ratio,
             gravity: scene.sim.gravity,
             effort_limits: setup.robot.effort_limits(),
@@ -279,26 +303,26 @@ impl<'a> Run<'a> {
             sum_sq_meas: 0.0,
             grasp_force: MovingAverage::new((FORCE_WINDOW_S / scene.sim.dt).round() as usize),
             peak: 0.0,
-            saturated_steps: [0; NJ],
+            saturated_steps: [0; N],
             latch_released: scene.mechanism.latch.is_none(),
         }
     }
 
-    pub fn world(&self) -> &World {
+    pub fn world(&self) -> &World<N> {
         &self.world
     }
 
-    pub fn world_mut(&mut self) -> &mut World {
+    pub fn world_mut(&mut self) -> &mut World<N> {
         &mut self.world
     }
 
     /// The virtual configuration q_v commanded now.
-    pub fn q_v(&self) -> &JointVector {
+    pub fn q_v(&self) -> &JointVector<N> {
         &self.q_v
     }
 
     /// One control period. Returns the sample and, if the run ends here, why.
-    pub fn advance(&mut self) -> (StepSample, Option<(Outcome, Event)>) {
+    pub fn advance(&mut self) -> (StepSample<N>, Option<(Outcome, Event)>) {
         let dt = self.setup.scene.sim.dt;
         let t = self.step as f64 * dt;
         let model = &self.setup.robot;
@@ -338,12 +362,12 @@ impl<'a> Run<'a> {
         for (i, saturated) in command.saturated.iter().enumerate() {
             self.saturated_steps[i] = if *saturated { self.saturated_steps[i] + 1 } else { 0 };
         }
-        let end = self.check(&sample, tick.err().map(|e| e.to_string()));
+        let end = self.check(&sample, tick.err());
         (sample, end)
     }
 
     /// Whether the run ends after this step.
-    fn check(&mut self, sample: &StepSample, controller_error: Option<String>) -> Option<(Outcome, Event)> {
+    fn check(&mut self, sample: &StepSample<N>, controller_error: Option<ControlError>) -> Option<(Outcome, Event)> {
         let scene = &self.setup.scene;
         let model = &self.setup.robot;
         let after = self.world.mechanism_state();
@@ -351,9 +375,12 @@ impl<'a> Run<'a> {
         if let Some(reason) = self.divergence(sample, after.position, after.velocity) {
             return Some((Outcome::Diverged, Event::Diverged(reason)));
         }
-        if let Some(error) = controller_error {
-            let reason = format!("controller: {error}");
-            return Some((Outcome::Aborted, Event::Aborted(reason)));
+        match controller_error {
+            Some(error @ ControlError::Numerical(_)) => {
+                return Some((Outcome::Diverged, Event::Diverged(format!("controller: {error}"))));
+            }
+            Some(error) => return Some((Outcome::Aborted, Event::Aborted(format!("controller: {error}")))),
+            None => {}
         }
         if after.position >= scene.stop.opening - OPENING_TOLERANCE {
             return Some((
@@ -388,7 +415,7 @@ impl<'a> Run<'a> {
     }
 
     /// A reason if the state left what physics allows.
-    fn divergence(&self, sample: &StepSample, position: f64, velocity: f64) -> Option<String> {
+    fn divergence(&self, sample: &StepSample<N>, position: f64, velocity: f64) -> Option<String> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         let next = self.world.measure();
         if self.world.quarantined() {
@@ -397,11 +424,15 @@ impl<'a> Run<'a> {
         if !finite(next.q.as_slice()) || !finite(next.qd.as_slice()) || !finite(&[position, velocity]) {
             return Some("the joint or mechanism state became non-finite".into());
         }
-        if !finite(sample.q_v.as_slice()) || !finite(sample.tau.as_slice()) || !finite(sample.f_meas.as_slice()) {
-            return Some("the commanded configuration, torques or grasp force became non-finite".into());
+        if !finite(sample.q_v.as_slice())
+            || !finite(sample.tau.as_slice())
+            || !finite(sample.f_meas.as_slice())
+            || !finite(sample.f_est.as_slice())
+        {
+            return Some("the commanded configuration, torques or a force became non-finite".into());
         }
         let limits = self.setup.robot.velocity_limits();
-        if let Some(i) = (0..NJ).find(|&i| next.qd[i].abs() > DIVERGENCE_RATE_FACTOR * limits[i]) {
+        if let Some(i) = (0..N).find(|&i| next.qd[i].abs() > DIVERGENCE_RATE_FACTOR * limits[i]) {
             return Some(format!(
                 "joint {} turns at {:.1} rad/s, over {DIVERGENCE_RATE_FACTOR} times its velocity limit",
                 i + 1,
@@ -439,13 +470,18 @@ impl<'a> Run<'a> {
             rms_f_perp_measured: (self.sum_sq_meas / steps).sqrt(),
             peak_force_measured: self.peak,
             wall_time_s: wall,
+            q0: self.setup.q0.iter().copied().collect(),
         }
     }
 }
 
 /// Runs a set-up scene to its end. `interrupt`, when set, stops the run cleanly
 /// (outcome `aborted`, reason "interrupted").
-pub fn run(setup: &Setup, observer: &mut dyn Observer, interrupt: Option<&AtomicBool>) -> std::io::Result<Summary> {
+pub fn run<const N: usize>(
+    setup: &Setup<N>,
+    observer: &mut dyn Observer<N>,
+    interrupt: Option<&AtomicBool>,
+) -> std::io::Result<Summary> {
     let started = Instant::now();
     let mut run = Run::new(setup);
     observer.start(setup, run.world())?;

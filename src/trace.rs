@@ -5,15 +5,14 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use crate::robot::NJ;
 use crate::run::{Observer, StepSample, Summary};
 use crate::sim::World;
 
-/// The trace's header row, in column order.
-pub fn header() -> Vec<String> {
+/// The trace's header row for an arm with `joints` joints, in column order.
+pub fn header(joints: usize) -> Vec<String> {
     let mut columns = vec!["t".to_string()];
     for prefix in ["q", "qv", "qd", "tau"] {
-        columns.extend((0..NJ).map(|i| format!("{prefix}{i}")));
+        columns.extend((0..joints).map(|i| format!("{prefix}{i}")));
     }
     for name in [
         "tcp_x",
@@ -52,10 +51,10 @@ pub struct TraceWriter {
 }
 
 impl TraceWriter {
-    /// Creates (truncates) `path` and writes the header.
-    pub fn create(path: &Path) -> std::io::Result<Self> {
+    /// Creates (truncates) `path` and writes the header for an arm with `joints` joints.
+    pub fn create(path: &Path, joints: usize) -> std::io::Result<Self> {
         let mut csv = csv::Writer::from_writer(BufWriter::new(File::create(path)?));
-        csv.write_record(header())?;
+        csv.write_record(header(joints))?;
         Ok(TraceWriter {
             csv,
             field: String::with_capacity(32),
@@ -70,8 +69,8 @@ impl TraceWriter {
     }
 }
 
-impl Observer for TraceWriter {
-    fn step(&mut self, s: &StepSample, _world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for TraceWriter {
+    fn step(&mut self, s: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
         self.number(s.t)?;
         for v in [&s.q, &s.q_v, &s.qd, &s.tau] {
             for &x in v.iter() {

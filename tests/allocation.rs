@@ -12,6 +12,7 @@ use mechlab::control::strategy::build_controller;
 use mechlab::robot::{JointVector, forward_kinematics};
 use mechlab::run::{estimated_force, perpendicular, strategy_config};
 use mechlab::scene::Override;
+use mechlab::setup::AnySetup;
 use mechlab::sim::World;
 use nalgebra::Vector3;
 
@@ -58,7 +59,9 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
         .iter()
         .map(|s| Override::parse(s).unwrap())
         .collect();
-        let setup = prepare(&scene, &sets).unwrap();
+        let AnySetup::Seven(setup) = prepare(&scene, &sets).unwrap() else {
+            panic!("the bundled LWR has 7 joints")
+        };
         let mut controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
         let measured = Measurement {
             q: setup.q0 + JointVector::repeat(0.01),
@@ -77,10 +80,12 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
         );
     }
 
-    let setup = prepare(&scene, &[]).unwrap();
+    let AnySetup::Seven(setup) = prepare(&scene, &[]).unwrap() else {
+        panic!("the bundled LWR has 7 joints")
+    };
     let world = World::new(&setup);
     let impedance = JointImpedance {
-        stiffness: setup.scene.robot.stiffness,
+        stiffness: setup.stiffness,
         damping_ratio: setup.scene.robot.damping_ratio,
         gravity: setup.scene.sim.gravity,
         effort_limits: setup.robot.effort_limits(),
@@ -91,7 +96,7 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
             std::hint::black_box((world.mechanism_state(), world.grasp_force()));
             std::hint::black_box(impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
             let poses = forward_kinematics(&setup.robot, &m.q);
-            let f = estimated_force(&setup.robot, &poses, &m.q, &setup.q0, &setup.scene.robot.stiffness);
+            let f = estimated_force(&setup.robot, &poses, &m.q, &setup.q0, &setup.stiffness);
             std::hint::black_box(perpendicular(&f, &Vector3::z()));
         }
     });

@@ -9,31 +9,37 @@ use mechlab::control::hierarchy::{JointMatrix, PinvSettings, PrioritySolver};
 use mechlab::control::task::{
     Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
 };
-use mechlab::robot::{JointVector, NJ, RobotModel, Vector6, forward_kinematics, robot_from_urdf};
+use mechlab::robot::{AnyRobot, JointVector, RobotModel, Vector6, forward_kinematics, robot_from_urdf};
 use mechlab::run::{Event, NoObserver, Observer, Outcome, Run, StepSample, Summary, run};
 use mechlab::scene::BUNDLED_URDF;
 use mechlab::sim::World;
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 
-fn model() -> RobotModel {
+/// The bundled LWR's joint count.
+const NJ: usize = 7;
+
+fn model() -> RobotModel<NJ> {
     let urdf = urdf_rs::read_from_string(BUNDLED_URDF).unwrap();
-    robot_from_urdf(&urdf, "tcp", Isometry3::identity()).unwrap()
+    match robot_from_urdf(&urdf, "tcp", Isometry3::identity()).unwrap() {
+        AnyRobot::Seven(model) => model,
+        other => panic!("the LWR has 7 joints, not {}", other.joint_count()),
+    }
 }
 
 /// A random task context: q and q_v near each other, as in control.
-fn context(model: &RobotModel, rng: &mut Lcg) -> TaskContext {
+fn context(model: &RobotModel<NJ>, rng: &mut Lcg) -> TaskContext<NJ> {
     let q = rng.configuration(model, 0.15);
     let q_v = q + rng.vector::<NJ>() * 0.05;
     let stiffness = JointVector::from_fn(|i, _| 40.0 + 20.0 * i as f64);
-    TaskContext::new(model, &q, &q_v, &stiffness, &PinvSettings::default())
+    TaskContext::new(model, &q, &q_v, &stiffness, &PinvSettings::default()).unwrap()
 }
 
 /// The levels of the paper's stack (wrench, twist about z_ee, swing, joint centering) at `ctx`.
 fn levels(
-    model: &RobotModel,
-    ctx: &TaskContext,
+    model: &RobotModel<NJ>,
+    ctx: &TaskContext<NJ>,
     rng: &mut Lcg,
-) -> (TaskLevel<3>, TaskLevel<1>, TaskLevel<2>, TaskLevel<7>) {
+) -> (TaskLevel<NJ, 3>, TaskLevel<NJ, 1>, TaskLevel<NJ, 2>, TaskLevel<NJ, 7>) {
     let r = ctx.virtual_tcp.rotation;
     let (x, y, z) = (r * Vector3::x(), r * Vector3::y(), r * Vector3::z());
     let force = Vector6::from_fn(|i, _| if i < 3 { 5.0 * rng.symmetric() } else { 0.0 });
@@ -69,7 +75,7 @@ fn levels(
         .level(ctx),
         Task::new(
             TaskType::JointPosition,
-            Subspace::new(JointMatrix::identity()).unwrap(),
+            Subspace::new(JointMatrix::<NJ>::identity()).unwrap(),
             0.5,
             Goal::Value(model.mid_range()),
         )
@@ -78,17 +84,20 @@ fn levels(
     )
 }
 
-fn solve_prefix(l: &(TaskLevel<3>, TaskLevel<1>, TaskLevel<2>, TaskLevel<7>), count: usize) -> PrioritySolver {
+fn solve_prefix(
+    l: &(TaskLevel<NJ, 3>, TaskLevel<NJ, 1>, TaskLevel<NJ, 2>, TaskLevel<NJ, 7>),
+    count: usize,
+) -> PrioritySolver<NJ> {
     let mut solver = PrioritySolver::new(PinvSettings::default());
-    solver.push(&l.0.jacobian, &l.0.rate);
+    solver.push(&l.0.jacobian, &l.0.rate).unwrap();
     if count > 1 {
-        solver.push(&l.1.jacobian, &l.1.rate);
+        solver.push(&l.1.jacobian, &l.1.rate).unwrap();
     }
     if count > 2 {
-        solver.push(&l.2.jacobian, &l.2.rate);
+        solver.push(&l.2.jacobian, &l.2.rate).unwrap();
     }
     if count > 3 {
-        solver.push(&l.3.jacobian, &l.3.rate);
+        solver.push(&l.3.jacobian, &l.3.rate).unwrap();
     }
     solver
 }
@@ -100,7 +109,7 @@ fn lower_tasks_never_change_what_higher_tasks_get() {
     for _ in 0..50 {
         let ctx = context(&model, &mut rng);
         let l = levels(&model, &ctx, &mut rng);
-        let rows_of = |v: &JointVector| (l.0.jacobian * v, l.1.jacobian * v, l.2.jacobian * v);
+        let rows_of = |v: &JointVector<NJ>| (l.0.jacobian * v, l.1.jacobian * v, l.2.jacobian * v);
         // Adding the lower levels one by one.
         let one = *solve_prefix(&l, 1).velocity();
         let two = *solve_prefix(&l, 2).velocity();
@@ -117,7 +126,7 @@ fn lower_tasks_never_change_what_higher_tasks_get() {
 
         // Changing the lowest level's goal and gain.
         let mut changed = solve_prefix(&l, 3);
-        changed.push(&l.3.jacobian, &(rng.vector::<7>() * 10.0));
+        changed.push(&l.3.jacobian, &(rng.vector::<7>() * 10.0)).unwrap();
         let v = *changed.velocity();
         assert!((l.0.jacobian * v - l.0.jacobian * one).norm() < scale(&(l.0.jacobian * one)));
         assert!((rows_of(&v).1 - rows_of(&two).1).norm() < 1e-9);
@@ -125,9 +134,9 @@ fn lower_tasks_never_change_what_higher_tasks_get() {
 
         // Changing a middle level leaves the top level alone.
         let mut middle = PrioritySolver::new(PinvSettings::default());
-        middle.push(&l.0.jacobian, &l.0.rate);
-        middle.push(&l.1.jacobian, &SVector::<f64, 1>::new(3.0));
-        middle.push(&l.3.jacobian, &l.3.rate);
+        middle.push(&l.0.jacobian, &l.0.rate).unwrap();
+        middle.push(&l.1.jacobian, &SVector::<f64, 1>::new(3.0)).unwrap();
+        middle.push(&l.3.jacobian, &l.3.rate).unwrap();
         let v = *middle.velocity();
         assert!((l.0.jacobian * v - l.0.jacobian * one).norm() < scale(&(l.0.jacobian * one)));
     }
@@ -170,7 +179,7 @@ fn near_a_singularity_the_damped_inverse_bounds_the_rates() {
     a[(1, 0)] = 1.0;
     a[(1, 1)] = 1e-8;
     let mut solver = PrioritySolver::new(PinvSettings::default());
-    let report = solver.push(&a, &SVector::<f64, 2>::new(0.0, 1.0));
+    let report = solver.push(&a, &SVector::<f64, 2>::new(0.0, 1.0)).unwrap();
     assert!(solver.velocity().norm() < 1e4, "rates {}", solver.velocity().norm());
     assert!(report.rank <= 1, "a direction of relative size 1e-8 was kept");
 }
@@ -186,7 +195,7 @@ fn null_space_projector_is_symmetric_idempotent_and_annihilates_higher_tasks() {
             let solver = solve_prefix(&l, count);
             let n = solver.projector();
             assert!((n - n.transpose()).amax() < 1e-12);
-            assert!((n * n - n).amax() < 1e-10);
+            assert!((n * n - n).amax() < 1e-10, "count {count}: {:e}", (n * n - n).amax());
             assert!((l.0.jacobian * n).amax() < 1e-9 * l.0.jacobian.amax());
             if count > 1 {
                 assert!((l.1.jacobian * n).amax() < 1e-9);
@@ -207,9 +216,9 @@ fn null_space_projector_is_symmetric_idempotent_and_annihilates_higher_tasks() {
 
 /// Central differences of sigma(q_v) for a task at fixed q.
 fn numeric_jacobian<const D: usize, const M: usize>(
-    model: &RobotModel,
-    task: &Task<D, M>,
-    ctx: &TaskContext,
+    model: &RobotModel<NJ>,
+    task: &Task<NJ, D, M>,
+    ctx: &TaskContext<NJ>,
 ) -> SMatrix<f64, D, NJ> {
     let h = 1e-6;
     let mut jac = SMatrix::<f64, D, NJ>::zeros();
@@ -217,7 +226,7 @@ fn numeric_jacobian<const D: usize, const M: usize>(
         let shifted = |sign: f64| {
             let mut q_v = ctx.q_v;
             q_v[i] += sign * h;
-            TaskContext::new(model, &ctx.q, &q_v, &ctx.stiffness, &PinvSettings::default())
+            TaskContext::new(model, &ctx.q, &q_v, &ctx.stiffness, &PinvSettings::default()).unwrap()
         };
         let (plus, minus) = (shifted(1.0), shifted(-1.0));
         let column = if task.kind == TaskType::CartesianPose {
@@ -239,7 +248,7 @@ fn task_jacobians_match_finite_differences_of_their_variables() {
     let mut rng = Lcg(17);
     for _ in 0..20 {
         let ctx = context(&model, &mut rng);
-        let joints = Subspace::new(JointMatrix::identity()).unwrap();
+        let joints = Subspace::new(JointMatrix::<NJ>::identity()).unwrap();
         let full = Subspace::new(SMatrix::<f64, 6, 6>::identity()).unwrap();
         let zero7 = Goal::Value(JointVector::zeros());
         let zero6 = Goal::Value(Vector6::zeros());
@@ -285,9 +294,9 @@ fn subspaces_and_tasks_are_checked() {
         Translation3::identity(),
         UnitQuaternion::identity(),
     ));
-    assert!(Task::new(TaskType::Wrench, rotational(), 1.0, pose).is_err());
+    assert!(Task::<NJ, 6, 3>::new(TaskType::Wrench, rotational(), 1.0, pose).is_err());
     assert!(
-        Task::new(
+        Task::<NJ, 6, 3>::new(
             TaskType::CartesianPose,
             rotational(),
             -1.0,
@@ -296,7 +305,9 @@ fn subspaces_and_tasks_are_checked() {
         .is_err()
     );
     let joints = Subspace::new(SMatrix::<f64, 6, 6>::identity()).unwrap();
-    assert!(Task::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_err());
+    assert!(Task::<NJ, 6, 6>::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_err());
+    // The same joint task on a 6-joint arm has the right dimension.
+    assert!(Task::<6, 6, 6>::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_ok());
 }
 
 #[test]
@@ -359,8 +370,8 @@ fn hierarchical_lifts_the_vertical_drawer_with_less_erroneous_force_than_conflic
 #[derive(Default)]
 struct Events(Vec<Event>);
 
-impl Observer for Events {
-    fn step(&mut self, _sample: &StepSample, _world: &World) -> std::io::Result<()> {
+impl Observer<NJ> for Events {
+    fn step(&mut self, _sample: &StepSample<NJ>, _world: &World<NJ>) -> std::io::Result<()> {
         Ok(())
     }
     fn event(&mut self, _t: f64, event: &Event) -> std::io::Result<()> {

@@ -3,14 +3,17 @@
 
 mod common;
 
-use common::{Lcg, mechlab, root, scene, scratch, setup};
+use common::{Lcg, mechlab, root, scene, scratch, setup, six_joint_setup};
 use mechlab::control::{ControlError, Controller, Diagnostics, Measurement};
-use mechlab::robot::{JointVector, NJ, forward_kinematics, gravity_torques, mass_matrix_diagonal, tcp_jacobian};
+use mechlab::robot::{JointVector, forward_kinematics, gravity_torques, mass_matrix_diagonal, tcp_jacobian};
 use mechlab::run::Run;
 use mechlab::scene::Latch;
 use mechlab::setup::Setup;
 use mechlab::sim::World;
 use nalgebra::{Isometry3, Vector3};
+
+/// The bundled LWR's joint count.
+const NJ: usize = 7;
 
 fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     (
@@ -19,9 +22,8 @@ fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     )
 }
 
-#[test]
-fn link_poses_agree_with_rapier_at_random_configurations() {
-    let base = setup("drawer_vertical.toml", &[]);
+/// Link and tool poses of our forward kinematics agree with Rapier's multibody.
+fn link_poses_agree_with_rapier<const N: usize>(base: &Setup<N>) {
     let mut rng = Lcg(7);
     for _ in 0..10 {
         let mut s = base.clone();
@@ -30,27 +32,35 @@ fn link_poses_agree_with_rapier_at_random_configurations() {
         let measured = world.measure();
         assert!(
             (measured.q - s.q0).amax() < 1e-5,
-            "joint read-back {:?} vs {:?}",
+            "{N} joints: joint read-back {:?} vs {:?}",
             measured.q,
             s.q0
         );
         let ours = forward_kinematics(&s.robot, &s.q0);
-        for (i, rapier) in world.link_poses().iter().enumerate() {
-            let (dp, da) = pose_distance(&ours.links[i], rapier);
-            assert!(dp < 2e-5 && da < 2e-5, "link {i}: {dp} m, {da} rad apart");
+        let rapier = world.link_poses(&s.robot.tcp_offset);
+        for (i, (a, b)) in ours.iter().zip(rapier.iter()).enumerate() {
+            let (dp, da) = pose_distance(a, b);
+            assert!(dp < 2e-5 && da < 2e-5, "{N} joints, link {i}: {dp} m, {da} rad apart");
         }
+        let (dp, da) = pose_distance(&ours.tcp, &rapier.tcp);
+        assert!(dp < 2e-5 && da < 2e-5, "{N} joints, tool point: {dp} m, {da} rad apart");
     }
 }
 
 #[test]
-fn jacobian_matches_finite_differences() {
-    let s = setup("drawer_vertical.toml", &[]);
+fn link_poses_agree_with_rapier_at_random_configurations() {
+    link_poses_agree_with_rapier(&setup("drawer_vertical.toml", &[]));
+    link_poses_agree_with_rapier(&six_joint_setup(&[]));
+}
+
+/// The geometric Jacobian equals central differences of the tool pose.
+fn jacobian_matches_finite_differences_of<const N: usize>(s: &Setup<N>) {
     let mut rng = Lcg(11);
     let h = 1e-6;
     for _ in 0..20 {
         let q = rng.configuration(&s.robot, 0.1);
         let jac = tcp_jacobian(&s.robot, &forward_kinematics(&s.robot, &q));
-        for i in 0..NJ {
+        for i in 0..N {
             let mut plus = q;
             let mut minus = q;
             plus[i] += h;
@@ -62,39 +72,57 @@ fn jacobian_matches_finite_differences() {
             let linear = (a.translation.vector - b.translation.vector) / (2.0 * h);
             let angular = (a.rotation * b.rotation.inverse()).scaled_axis() / (2.0 * h);
             let column = jac.column(i);
-            assert!((column.fixed_rows::<3>(0) - linear).norm() < 1e-6, "linear column {i}");
+            assert!(
+                (column.fixed_rows::<3>(0) - linear).norm() < 1e-6,
+                "{N} joints: linear column {i}"
+            );
             assert!(
                 (column.fixed_rows::<3>(3) - angular).norm() < 1e-6,
-                "angular column {i}"
+                "{N} joints: angular column {i}"
             );
         }
     }
 }
 
 #[test]
-fn gravity_torques_are_the_gradient_of_potential_energy() {
-    let s = setup("drawer_vertical.toml", &[]);
+fn jacobian_matches_finite_differences() {
+    jacobian_matches_finite_differences_of(&setup("drawer_vertical.toml", &[]));
+    jacobian_matches_finite_differences_of(&six_joint_setup(&[]));
+}
+
+/// Gravity torques are the gradient of the potential energy; the inertia diagonal is positive.
+fn gravity_is_the_gradient_of_potential_energy<const N: usize>(s: &Setup<N>) {
     let g = Vector3::new(0.0, 0.0, -9.81);
-    let potential = |q: &JointVector| {
+    let potential = |q: &JointVector<N>| {
         let poses = forward_kinematics(&s.robot, q);
-        (1..=NJ)
-            .map(|i| -s.robot.links[i].inertial.mass * g.dot(&poses.link_com(&s.robot, i)))
+        (1..=N)
+            .map(|i| -s.robot.links()[i].inertial.mass * g.dot(&poses.link_com(&s.robot, i)))
             .sum::<f64>()
     };
     let mut rng = Lcg(3);
     for _ in 0..20 {
         let q = rng.configuration(&s.robot, 0.1);
         let tau = gravity_torques(&s.robot, &forward_kinematics(&s.robot, &q), &g);
-        for i in 0..NJ {
+        for i in 0..N {
             let mut plus = q;
             let mut minus = q;
             plus[i] += 1e-6;
             minus[i] -= 1e-6;
             let gradient = (potential(&plus) - potential(&minus)) / 2e-6;
-            assert!((tau[i] - gradient).abs() < 1e-6, "joint {i}: {} vs {gradient}", tau[i]);
+            assert!(
+                (tau[i] - gradient).abs() < 1e-6,
+                "{N} joints, joint {i}: {} vs {gradient}",
+                tau[i]
+            );
         }
         assert!(mass_matrix_diagonal(&s.robot, &forward_kinematics(&s.robot, &q)).min() > 0.0);
     }
+}
+
+#[test]
+fn gravity_torques_are_the_gradient_of_potential_energy() {
+    gravity_is_the_gradient_of_potential_energy(&setup("drawer_vertical.toml", &[]));
+    gravity_is_the_gradient_of_potential_energy(&six_joint_setup(&[]));
 }
 
 #[test]
@@ -160,19 +188,19 @@ fn impedance_estimate_and_measured_grasp_force_balance_the_hanging_drawer() {
 /// `release_after` s it lets go and returns to the start pose, q_v = q0.
 struct ConstantPull {
     wrench: nalgebra::SVector<f64, 6>,
-    stiffness: JointVector,
-    setup: Setup,
+    stiffness: JointVector<NJ>,
+    setup: Setup<NJ>,
     t: f64,
     release_after: f64,
     diagnostics: Diagnostics,
 }
 
 impl ConstantPull {
-    fn new(s: &Setup, force: f64, release_after: f64) -> Self {
+    fn new(s: &Setup<NJ>, force: f64, release_after: f64) -> Self {
         let t = s.scene.mechanism.tangent_at(0.0).into_inner() * force;
         ConstantPull {
             wrench: nalgebra::SVector::<f64, 6>::new(t.x, t.y, t.z, 0.0, 0.0, 0.0),
-            stiffness: s.scene.robot.stiffness,
+            stiffness: s.stiffness,
             setup: s.clone(),
             t: 0.0,
             release_after,
@@ -181,8 +209,8 @@ impl ConstantPull {
     }
 }
 
-impl Controller for ConstantPull {
-    fn tick(&mut self, measured: &Measurement, q_v: &mut JointVector) -> Result<(), ControlError> {
+impl Controller<NJ> for ConstantPull {
+    fn tick(&mut self, measured: &Measurement<NJ>, q_v: &mut JointVector<NJ>) -> Result<(), ControlError> {
         self.t += self.setup.scene.sim.dt;
         if self.t > self.release_after {
             *q_v = self.setup.q0;

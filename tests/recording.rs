@@ -63,9 +63,9 @@ fn assert_f_perp_matches(chunks: &[Chunk], steps: u64, rms_estimated: f64, rms_m
     }
 }
 
-fn run_in_memory(scene_name: &str, sets: &[&str]) -> (Summary, Vec<Chunk>, mechlab::setup::Setup) {
+fn run_in_memory(scene_name: &str, sets: &[&str]) -> (Summary, Vec<Chunk>, mechlab::setup::Setup<7>) {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    let setup = prepare(&scene(scene_name), &overrides).unwrap();
+    let setup = common::seven(prepare(&scene(scene_name), &overrides).unwrap());
     let (mut recorder, storage) = Recorder::memory(&setup, DEFAULT_RATE_HZ).unwrap();
     let summary = run(&setup, &mut recorder, None).unwrap();
     (summary, recording_chunks(storage.take()), setup)
@@ -99,7 +99,7 @@ fn recording_holds_the_scene_the_plots_and_the_events() {
     ]
     .map(String::from)
     .to_vec();
-    for link in &setup.robot.links {
+    for link in setup.robot.links() {
         expected.push(format!("/world/robot/{}", link.name));
         expected.extend((0..link.visuals.len()).map(|k| format!("/world/robot/{}/visual_{k}", link.name)));
     }
@@ -130,7 +130,7 @@ fn recording_holds_the_scene_the_plots_and_the_events() {
     // The 3D state: at the start, every 1/30 s, and the final state.
     let frame_every = (1.0 / (DEFAULT_RATE_HZ * setup.scene.sim.dt)).round() as u64;
     let frames = 1 + summary.steps / frame_every + u64::from(!summary.steps.is_multiple_of(frame_every));
-    let link = format!("/world/robot/{}", setup.robot.links[3].name);
+    let link = format!("/world/robot/{}", setup.robot.links()[3].name);
     assert_eq!(transform_count(&chunks, &link) as u64, frames, "{link}");
     assert_eq!(transform_count(&chunks, "/world/mechanism/moving") as u64, frames);
 

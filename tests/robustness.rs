@@ -11,7 +11,8 @@ use std::time::Duration;
 
 use mechlab::run::{NoObserver, Outcome, run};
 use mechlab::scene::Scene;
-use mechlab::setup::Setup;
+use mechlab::setup::AnySetup;
+use mechlab::with_setup;
 use proptest::prelude::*;
 
 /// Each file in tests/invalid names, on its first line, the key its error must name.
@@ -275,10 +276,10 @@ fn scene_text(
     )
 }
 
-fn load_text(text: &str) -> Result<Setup, mechlab::error::InputError> {
+fn load_text(text: &str) -> Result<AnySetup, mechlab::error::InputError> {
     let path = Path::new("random.toml");
     let table = mechlab::scene::parse_toml(path, text)?;
-    Setup::new(Scene::from_table(path, &table)?)
+    AnySetup::new(Scene::from_table(path, &table)?)
 }
 
 proptest! {
@@ -300,7 +301,7 @@ proptest! {
         let text = scene_text(mass, friction, damping, spring, kappa, stiffness, strategy, revolute, compliant, latch);
         match load_text(&text) {
             Ok(setup) => {
-                let summary = run(&setup, &mut NoObserver, None).unwrap();
+                let summary = with_setup!(&setup, s => run(s, &mut NoObserver, None)).unwrap();
                 prop_assert!(summary.steps > 0);
             }
             // Values at the edge may still be refused (an inertia too small for the door), but clearly.
@@ -321,7 +322,7 @@ proptest! {
             .map(|(i, l)| if i == target { format!("{key} = {junk}") } else { l.to_string() })
             .collect();
         if let Ok(setup) = load_text(&replaced.join("\n")) {
-            run(&setup, &mut NoObserver, None).unwrap();
+            with_setup!(&setup, s => run(s, &mut NoObserver, None)).unwrap();
         }
     }
 }

@@ -16,14 +16,21 @@
 //! which keeps N_i an exact projector; above it, singular values smaller than
 //! `damping_onset` are damped with a variable factor (sigma / (sigma^2 + l^2),
 //! l^2 growing from 0 at the onset to `max_damping`^2 at zero), which bounds the
-//! joint rates a nearly singular task can ask for. Fixed sizes, no heap.
+//! joint rates a nearly singular task can ask for. Fixed sizes, no heap; the
+//! SVD iterations are capped (a non-finite or non-converging one is an error).
 
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector};
 
-use crate::robot::{JointVector, NJ};
+use super::svd::row_svd;
+use crate::robot::JointVector;
 
 /// An n x n joint-space matrix.
-pub type JointMatrix = SMatrix<f64, NJ, NJ>;
+pub type JointMatrix<const N: usize> = SMatrix<f64, N, N>;
+
+/// The hierarchy met a non-finite task or an eigen solve that did not converge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("a priority level's task is not finite or its SVD did not converge")]
+pub struct NumericalFailure;
 
 /// Singular-value handling of the pseudo-inverse (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,13 +82,13 @@ pub struct LevelReport {
 
 /// Accumulates the hierarchy of eq. 8, one priority level at a time.
 #[derive(Clone, Copy, Debug)]
-pub struct PrioritySolver {
-    velocity: JointVector,
-    projector: JointMatrix,
+pub struct PrioritySolver<const N: usize> {
+    velocity: JointVector<N>,
+    projector: JointMatrix<N>,
     settings: PinvSettings,
 }
 
-impl PrioritySolver {
+impl<const N: usize> PrioritySolver<N> {
     /// qd_v,0 = 0 and N_1 = I.
     pub fn new(settings: PinvSettings) -> Self {
         PrioritySolver {
@@ -94,58 +101,46 @@ impl PrioritySolver {
     /// Adds a level below all levels added so far: `jacobian` is Â_i = S_i^T A_i
     /// (m x n) and `rate` the desired task rate S_i^T Lambda_i sigma~_i (m).
     ///
-    /// The SVD X = U Sigma V^T of X = Â_i N_i comes from the symmetric
-    /// eigendecomposition of its smaller Gram matrix (X X^T for m <= 3, else
-    /// X^T X), which is several times cheaper than a general SVD at these sizes.
-    pub fn push<const M: usize>(&mut self, jacobian: &SMatrix<f64, M, NJ>, rate: &SVector<f64, M>) -> LevelReport {
-        const { assert!(M <= NJ, "a task has at most n rows") };
+    /// The SVD X = U Sigma V^T of X = Â_i N_i comes from one-sided Jacobi rotations
+    /// of its m rows (m <= n), several times cheaper than a general SVD at these sizes.
+    pub fn push<const M: usize>(
+        &mut self,
+        jacobian: &SMatrix<f64, M, N>,
+        rate: &SVector<f64, M>,
+    ) -> Result<LevelReport, NumericalFailure> {
+        const { assert!(M <= N, "a task has at most n rows") };
         let scale = jacobian.norm();
         let projected = jacobian * self.projector;
         let remaining = rate - jacobian * self.velocity;
+        if !(scale.is_finite() && remaining.iter().all(|x| x.is_finite())) {
+            return Err(NumericalFailure);
+        }
+        let svd = row_svd(&projected).ok_or(NumericalFailure)?;
+        let u_t_e = svd.u_t * remaining;
         let mut rank = 0;
-        let mut add = |v: SVector<f64, NJ>, step: f64, solver: &mut Self| {
-            solver.velocity += v * step;
-            solver.projector -= v * v.transpose();
-            rank += 1;
-        };
-        if M <= 3 {
-            let x = SMatrix::<f64, 3, NJ>::from_fn(|r, c| if r < M { projected[(r, c)] } else { 0.0 });
-            let e = Vector3::from_fn(|r, _| if r < M { remaining[r] } else { 0.0 });
-            let eigen = (x * x.transpose()).symmetric_eigen();
-            for k in 0..3 {
-                let sigma = eigen.eigenvalues[k].max(0.0).sqrt();
-                if let Some(inverse) = self.settings.inverse(sigma, scale) {
-                    let u = eigen.eigenvectors.column(k);
-                    let v = x.transpose() * u / sigma;
-                    add(v, inverse * u.dot(&e), self);
-                }
-            }
-        } else {
-            let eigen = (projected.transpose() * projected).symmetric_eigen();
-            for k in 0..NJ {
-                let sigma = eigen.eigenvalues[k].max(0.0).sqrt();
-                if let Some(inverse) = self.settings.inverse(sigma, scale) {
-                    let v = eigen.eigenvectors.column(k).into_owned();
-                    let u_dot_e = (projected * v).dot(&remaining) / sigma;
-                    add(v, inverse * u_dot_e, self);
-                }
+        for k in 0..M {
+            if let Some(inverse) = self.settings.inverse(svd.sigma[k], scale) {
+                let v = svd.v_t.row(k).transpose();
+                self.velocity += v * (inverse * u_t_e[k]);
+                self.projector -= v * v.transpose();
+                rank += 1;
             }
         }
         // Keep N exactly symmetric against round-off.
         self.projector = (self.projector + self.projector.transpose()) * 0.5;
-        LevelReport {
+        Ok(LevelReport {
             rank,
             residual: (rate - jacobian * self.velocity).norm(),
-        }
+        })
     }
 
     /// The virtual joint velocity qd_v of all levels added so far.
-    pub fn velocity(&self) -> &JointVector {
+    pub fn velocity(&self) -> &JointVector<N> {
         &self.velocity
     }
 
     /// The projector N onto the null space of all levels added so far.
-    pub fn projector(&self) -> &JointMatrix {
+    pub fn projector(&self) -> &JointMatrix<N> {
         &self.projector
     }
 }

@@ -9,35 +9,41 @@ use crate::robot::{JointVector, RobotModel, forward_kinematics, gravity_torques,
 
 /// The immutable parameters of the impedance.
 #[derive(Clone, Debug, PartialEq)]
-pub struct JointImpedance {
+pub struct JointImpedance<const N: usize> {
     /// K [N m/rad].
-    pub stiffness: JointVector,
+    pub stiffness: JointVector<N>,
     /// zeta: D_jj = 2 zeta sqrt(K_jj M_jj(q)).
     pub damping_ratio: f64,
     /// Gravity the compensation cancels [m/s^2].
     pub gravity: Vector3<f64>,
     /// |tau_j| is clamped to these [N m].
-    pub effort_limits: JointVector,
+    pub effort_limits: JointVector<N>,
 }
 
 /// One evaluation of the law.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImpedanceTorque {
+pub struct ImpedanceTorque<const N: usize> {
     /// The commanded torque, after clamping.
-    pub torque: JointVector,
+    pub torque: JointVector<N>,
     /// Which joints were clamped.
-    pub saturated: [bool; crate::robot::NJ],
+    pub saturated: [bool; N],
 }
 
-impl JointImpedance {
+impl<const N: usize> JointImpedance<N> {
     /// tau = K (q_v - q) - D qd + g(q), clamped.
-    pub fn torque(&self, model: &RobotModel, q: &JointVector, qd: &JointVector, q_v: &JointVector) -> ImpedanceTorque {
+    pub fn torque(
+        &self,
+        model: &RobotModel<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        q_v: &JointVector<N>,
+    ) -> ImpedanceTorque<N> {
         let poses = forward_kinematics(model, q);
         let inertia = mass_matrix_diagonal(model, &poses);
         let damping = (self.stiffness.component_mul(&inertia)).map(f64::sqrt) * (2.0 * self.damping_ratio);
         let raw = self.stiffness.component_mul(&(q_v - q)) - damping.component_mul(qd)
             + gravity_torques(model, &poses, &self.gravity);
-        let mut saturated = [false; crate::robot::NJ];
+        let mut saturated = [false; N];
         let torque = JointVector::from_fn(|i, _| {
             let limit = self.effort_limits[i];
             saturated[i] = raw[i].abs() > limit;

@@ -9,6 +9,7 @@ pub mod estimator;
 pub mod hierarchy;
 pub mod impedance;
 pub mod strategy;
+pub mod svd;
 pub mod task;
 
 use nalgebra::Vector3;
@@ -20,11 +21,11 @@ pub const MAX_LEVELS: usize = 4;
 
 /// What the robot measures at one control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<const N: usize> {
     /// Joint angles [rad].
-    pub q: JointVector,
+    pub q: JointVector<N>,
     /// Joint rates [rad/s].
-    pub qd: JointVector,
+    pub qd: JointVector<N>,
 }
 
 /// Diagnostics of one priority level.
@@ -66,12 +67,15 @@ impl Diagnostics {
 pub enum ControlError {
     #[error("task: {0}")]
     Task(#[from] task::TaskError),
+    /// The state or a solve turned non-finite: the run has diverged.
+    #[error("{0}")]
+    Numerical(#[from] hierarchy::NumericalFailure),
 }
 
 /// A set-point generator for an indirect-force-controlled (joint-impedance) robot.
-pub trait Controller: Send {
+pub trait Controller<const N: usize>: Send {
     /// One control period: reads the measurement and updates the virtual configuration q_v.
-    fn tick(&mut self, measured: &Measurement, q_v: &mut JointVector) -> Result<(), ControlError>;
+    fn tick(&mut self, measured: &Measurement<N>, q_v: &mut JointVector<N>) -> Result<(), ControlError>;
 
     /// What the last tick did.
     fn diagnostics(&self) -> &Diagnostics;

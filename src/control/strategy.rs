@@ -9,11 +9,9 @@ use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
-use super::task::{
-    Goal, Subspace, Task, TaskContext, TaskError, TaskType, pinv, rotation_about, rotational, translational,
-};
+use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
-use crate::robot::{JointVector, NJ, RobotModel, Vector6, rotation_between};
+use crate::robot::{JointVector, RobotModel, Vector6, rotation_between};
 
 /// Which set-point generator moves q_v.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,12 +47,12 @@ pub enum NullspaceMode {
 
 /// The immutable description of a constrained-manipulation controller.
 #[derive(Clone, Debug, PartialEq)]
-pub struct StrategyConfig {
+pub struct StrategyConfig<const N: usize> {
     pub kind: StrategyKind,
     /// Control period Delta T [s].
     pub dt: f64,
     /// Joint stiffness K of the impedance the controller commands through [N m/rad].
-    pub stiffness: JointVector,
+    pub stiffness: JointVector<N>,
     /// Exploration rate kappa [N/s].
     pub kappa: f64,
     pub orientation: OrientationMode,
@@ -70,7 +68,11 @@ pub struct StrategyConfig {
 }
 
 /// Builds the controller a strategy names, starting at the configuration `q0`.
-pub fn build_controller(config: StrategyConfig, model: Arc<RobotModel>, q0: &JointVector) -> Box<dyn Controller> {
+pub fn build_controller<const N: usize>(
+    config: StrategyConfig<N>,
+    model: Arc<RobotModel<N>>,
+    q0: &JointVector<N>,
+) -> Box<dyn Controller<N>> {
     match config.kind {
         StrategyKind::Hold => Box::new(HoldController {
             diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
@@ -86,8 +88,8 @@ struct HoldController {
     diagnostics: Diagnostics,
 }
 
-impl Controller for HoldController {
-    fn tick(&mut self, _measured: &Measurement, _q_v: &mut JointVector) -> Result<(), ControlError> {
+impl<const N: usize> Controller<N> for HoldController {
+    fn tick(&mut self, _measured: &Measurement<N>, _q_v: &mut JointVector<N>) -> Result<(), ControlError> {
         Ok(())
     }
 
@@ -97,22 +99,29 @@ impl Controller for HoldController {
 }
 
 /// Explores along the estimated tangent d with growing force (hierarchical or conflicting).
-pub struct ConstrainedManipulation {
-    config: StrategyConfig,
-    model: Arc<RobotModel>,
+pub struct ConstrainedManipulation<const N: usize> {
+    config: StrategyConfig<N>,
+    model: Arc<RobotModel<N>>,
     estimator: TangentEstimator,
     /// Tool orientation at the start, sigma_init of section III.C.
     initial_rotation: UnitQuaternion<f64>,
-    mid_range: JointVector,
+    /// Goal of joint centering: mid-range, or the start angle of a continuous joint.
+    centre: JointVector<N>,
     diagnostics: Diagnostics,
 }
 
-impl ConstrainedManipulation {
-    pub fn new(config: StrategyConfig, model: Arc<RobotModel>, q0: &JointVector) -> Self {
+impl<const N: usize> ConstrainedManipulation<N> {
+    pub fn new(config: StrategyConfig<N>, model: Arc<RobotModel<N>>, q0: &JointVector<N>) -> Self {
         let initial_rotation = crate::robot::forward_kinematics(&model, q0).tcp.rotation;
         ConstrainedManipulation {
             estimator: TangentEstimator::new(config.estimator, config.initial_direction),
-            mid_range: model.mid_range(),
+            centre: JointVector::from_fn(|i, _| {
+                if model.is_limited(i) {
+                    model.mid_range()[i]
+                } else {
+                    q0[i]
+                }
+            }),
             diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
             initial_rotation,
             config,
@@ -121,7 +130,7 @@ impl ConstrainedManipulation {
     }
 
     /// Section III.B-D: the levels of eq. 8 and the resulting qd_v.
-    fn hierarchical_rate(&mut self, ctx: &TaskContext, d: &Vector3<f64>) -> Result<JointVector, TaskError> {
+    fn hierarchical_rate(&mut self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Result<JointVector<N>, ControlError> {
         let cfg = &self.config;
         let mut stack = Stack {
             solver: PrioritySolver::new(cfg.pinv),
@@ -141,7 +150,7 @@ impl ConstrainedManipulation {
             translational(),
             1.0 / cfg.dt,
             Goal::Value(goal),
-        )?);
+        )?)?;
 
         // Tasks 2 (and 3): orientation in the null space of the force task.
         let rotation = ctx.virtual_tcp.rotation;
@@ -154,11 +163,11 @@ impl ConstrainedManipulation {
         let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
         if cfg.orientation == OrientationMode::Hold {
             let goal = Goal::Pose(at(self.initial_rotation));
-            stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?);
+            stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?)?;
         } else {
             // Task 2: S_2 = T_IR e_6, the rotation about z_ee stays the start's.
             let goal = Goal::Pose(at(twist_reference(&self.initial_rotation, &z_ee)));
-            stack.push(Task::new(TaskType::CartesianPose, rotation_about([z_ee])?, gain, goal)?);
+            stack.push(Task::new(TaskType::CartesianPose, rotation_about([z_ee])?, gain, goal)?)?;
             // Task 3: sigma_3d_dot = Lambda_3 S_3^T [0; -z_ee x d] (pulling).
             let turn = -z_ee.cross(d) * gain;
             let rate = Goal::Rate(Vector6::new(0.0, 0.0, 0.0, turn.x, turn.y, turn.z));
@@ -168,27 +177,27 @@ impl ConstrainedManipulation {
                     rotation_about([x_ee, y_ee])?,
                     gain,
                     rate,
-                )?);
+                )?)?;
             } else {
-                stack.push(Task::new(TaskType::CartesianPose, rotation_about([x_ee])?, gain, rate)?);
+                stack.push(Task::new(TaskType::CartesianPose, rotation_about([x_ee])?, gain, rate)?)?;
             }
         }
 
         // Task 4: the remaining degrees of freedom (section III.D), S = I_n.
-        let all_joints = Subspace::new(SMatrix::<f64, NJ, NJ>::identity())?;
+        let all_joints = Subspace::new(SMatrix::<f64, N, N>::identity())?;
         match cfg.nullspace {
             NullspaceMode::JointCentering => stack.push(Task::new(
                 TaskType::JointPosition,
                 all_joints,
                 cfg.nullspace_gain,
-                Goal::Value(self.mid_range),
-            )?),
+                Goal::Value(self.centre),
+            )?)?,
             NullspaceMode::TorqueMinimization => stack.push(Task::new(
                 TaskType::JointTorque,
                 all_joints,
                 cfg.nullspace_gain,
                 Goal::Value(JointVector::zeros()),
-            )?),
+            )?)?,
             NullspaceMode::None => {}
         }
         stack.diagnostics.level_count = stack.count;
@@ -196,7 +205,7 @@ impl ConstrainedManipulation {
     }
 
     /// The orientation error sigma~ of eq. 11 for the configured goal, world frame.
-    fn orientation_error(&self, ctx: &TaskContext, d: &Vector3<f64>) -> Vector3<f64> {
+    fn orientation_error(&self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Vector3<f64> {
         let rotation = ctx.virtual_tcp.rotation;
         let (x_ee, z_ee) = (rotation * Vector3::x(), rotation * Vector3::z());
         match self.config.orientation {
@@ -215,7 +224,12 @@ impl ConstrainedManipulation {
     }
 
     /// Eq. 9-11: q_v[i+1] = q[i] + d_q d_q^T (q_v[i] - q[i]) + dq_exp + dq_omega.
-    fn conflicting_update(&mut self, ctx: &TaskContext, d: &Vector3<f64>, q_v: &mut JointVector) {
+    fn conflicting_update(
+        &mut self,
+        ctx: &TaskContext<N>,
+        d: &Vector3<f64>,
+        q_v: &mut JointVector<N>,
+    ) -> Result<(), ControlError> {
         let cfg = &self.config;
         let exploration = Vector6::new(cfg.kappa * d.x, cfg.kappa * d.y, cfg.kappa * d.z, 0.0, 0.0, 0.0);
         let dq_exp = (ctx.jacobian.transpose() * exploration).component_div(&cfg.stiffness) * cfg.dt;
@@ -226,7 +240,7 @@ impl ConstrainedManipulation {
         };
         let sigma = self.orientation_error(ctx, d);
         let rotation_rate = Vector6::new(0.0, 0.0, 0.0, sigma.x, sigma.y, sigma.z);
-        let dq_omega = pinv(&ctx.jacobian, &cfg.pinv) * rotation_rate * (cfg.orientation_gain * cfg.dt);
+        let dq_omega = pinv(&ctx.jacobian, &cfg.pinv)? * rotation_rate * (cfg.orientation_gain * cfg.dt);
         *q_v = ctx.q + projected + dq_exp + dq_omega;
 
         let f = ctx.force();
@@ -234,18 +248,19 @@ impl ConstrainedManipulation {
         diag.levels[0].error = (f - d * d.dot(&f)).norm();
         diag.levels[1].error = sigma.norm();
         diag.level_count = 2;
+        Ok(())
     }
 }
 
-impl Controller for ConstrainedManipulation {
-    fn tick(&mut self, measured: &Measurement, q_v: &mut JointVector) -> Result<(), ControlError> {
-        let ctx = TaskContext::new(&self.model, &measured.q, q_v, &self.config.stiffness, &self.config.pinv);
+impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
+    fn tick(&mut self, measured: &Measurement<N>, q_v: &mut JointVector<N>) -> Result<(), ControlError> {
+        let ctx = TaskContext::new(&self.model, &measured.q, q_v, &self.config.stiffness, &self.config.pinv)?;
         let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
         match self.config.kind {
-            StrategyKind::Conflicting => self.conflicting_update(&ctx, &d, q_v),
+            StrategyKind::Conflicting => self.conflicting_update(&ctx, &d, q_v)?,
             _ => {
                 let rate = self.hierarchical_rate(&ctx, &d)?;
                 *q_v += rate * self.config.dt;
@@ -267,23 +282,24 @@ fn twist_reference(initial: &UnitQuaternion<f64>, z: &Vector3<f64>) -> UnitQuate
 }
 
 /// The levels of one tick's hierarchy, with their diagnostics.
-struct Stack<'a> {
-    solver: PrioritySolver,
+struct Stack<'a, const N: usize> {
+    solver: PrioritySolver<N>,
     diagnostics: &'a mut Diagnostics,
     count: usize,
-    ctx: &'a TaskContext,
+    ctx: &'a TaskContext<N>,
 }
 
-impl Stack<'_> {
+impl<const N: usize> Stack<'_, N> {
     /// Adds `task` below the levels pushed so far.
-    fn push<const D: usize, const M: usize>(&mut self, task: Task<D, M>) {
+    fn push<const D: usize, const M: usize>(&mut self, task: Task<N, D, M>) -> Result<(), ControlError> {
         let level = task.level(self.ctx);
-        let report = self.solver.push(&level.jacobian, &level.rate);
+        let report = self.solver.push(&level.jacobian, &level.rate)?;
         self.diagnostics.levels[self.count] = LevelDiagnostics {
             error: level.error.norm(),
             rank: report.rank,
             residual: report.residual,
         };
         self.count += 1;
+        Ok(())
     }
 }

@@ -13,8 +13,9 @@
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector3};
 
-use super::hierarchy::PinvSettings;
-use crate::robot::{Jacobian, JointVector, NJ, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use super::hierarchy::{NumericalFailure, PinvSettings};
+use super::svd::row_svd;
+use crate::robot::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
 
 /// The four basic task types of Table I.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,10 +27,10 @@ pub enum TaskType {
 }
 
 impl TaskType {
-    /// Dimension of the task variable: n for joint-space tasks, 6 for Cartesian ones.
-    pub fn dimension(self) -> usize {
+    /// Dimension of the task variable: n (`joints`) for joint-space tasks, 6 for Cartesian ones.
+    pub fn dimension(self, joints: usize) -> usize {
         match self {
-            TaskType::JointPosition | TaskType::JointTorque => NJ,
+            TaskType::JointPosition | TaskType::JointTorque => joints,
             TaskType::CartesianPose | TaskType::Wrench => 6,
         }
     }
@@ -106,9 +107,10 @@ pub enum Goal<const D: usize> {
     Rate(SVector<f64, D>),
 }
 
-/// A task: type, subspace S, gain Lambda (a scalar times identity) and goal.
+/// A task of an arm with N joints: type, subspace S, gain Lambda (a scalar times
+/// identity) and goal.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Task<const D: usize, const M: usize> {
+pub struct Task<const N: usize, const D: usize, const M: usize> {
     pub kind: TaskType,
     pub subspace: Subspace<D, M>,
     pub gain: f64,
@@ -117,21 +119,21 @@ pub struct Task<const D: usize, const M: usize> {
 
 /// One task evaluated for the hierarchy.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TaskLevel<const M: usize> {
+pub struct TaskLevel<const N: usize, const M: usize> {
     /// Â = S^T A.
-    pub jacobian: SMatrix<f64, M, NJ>,
+    pub jacobian: SMatrix<f64, M, N>,
     /// Desired rate S^T Lambda sigma~ (or S^T sigma_d_dot for rate goals).
     pub rate: SVector<f64, M>,
     /// Task error in the subspace, S^T sigma~ (S^T sigma_d_dot / Lambda for rate goals).
     pub error: SVector<f64, M>,
 }
 
-impl<const D: usize, const M: usize> Task<D, M> {
+impl<const N: usize, const D: usize, const M: usize> Task<N, D, M> {
     pub fn new(kind: TaskType, subspace: Subspace<D, M>, gain: f64, goal: Goal<D>) -> Result<Self, TaskError> {
-        if kind.dimension() != D {
+        if kind.dimension(N) != D {
             return Err(TaskError::WrongDimension {
                 kind,
-                expected: kind.dimension(),
+                expected: kind.dimension(N),
                 rows: D,
             });
         }
@@ -150,7 +152,7 @@ impl<const D: usize, const M: usize> Task<D, M> {
     }
 
     /// Task variable sigma and task Jacobian A of Table I at this tick.
-    pub fn variable_and_jacobian(&self, ctx: &TaskContext) -> (SVector<f64, D>, SMatrix<f64, D, NJ>) {
+    pub fn variable_and_jacobian(&self, ctx: &TaskContext<N>) -> (SVector<f64, D>, SMatrix<f64, D, N>) {
         match self.kind {
             TaskType::JointPosition => (
                 SVector::from_fn(|r, _| ctx.q_v[r]),
@@ -177,7 +179,7 @@ impl<const D: usize, const M: usize> Task<D, M> {
     }
 
     /// Â, the desired rate and the error of this task at this tick.
-    pub fn level(&self, ctx: &TaskContext) -> TaskLevel<M> {
+    pub fn level(&self, ctx: &TaskContext<N>) -> TaskLevel<N, M> {
         let (sigma, a) = self.variable_and_jacobian(ctx);
         let s_t = self.subspace.matrix().transpose();
         let jacobian = s_t * a;
@@ -220,40 +222,40 @@ pub fn pose_error(desired: &Isometry3<f64>, actual: &Isometry3<f64>) -> Vector6 
 
 /// Everything the task types read, evaluated once per tick from (model, q, q_v).
 #[derive(Clone, Copy, Debug)]
-pub struct TaskContext {
-    pub q: JointVector,
-    pub q_v: JointVector,
-    pub stiffness: JointVector,
+pub struct TaskContext<const N: usize> {
+    pub q: JointVector<N>,
+    pub q_v: JointVector<N>,
+    pub stiffness: JointVector<N>,
     /// Tool pose at q (the physical robot).
     pub tcp: Isometry3<f64>,
     /// J(q).
-    pub jacobian: Jacobian,
+    pub jacobian: Jacobian<N>,
     /// (J(q)^T)^+, the map from joint torques to the tool wrench (eq. 3).
-    pub jacobian_t_pinv: SMatrix<f64, 6, NJ>,
+    pub jacobian_t_pinv: SMatrix<f64, 6, N>,
     /// Tool pose x_v at q_v (the virtual robot).
     pub virtual_tcp: Isometry3<f64>,
     /// J(q_v).
-    pub virtual_jacobian: Jacobian,
+    pub virtual_jacobian: Jacobian<N>,
     /// tau = K (q_v - q) (eq. 4).
-    pub torque: JointVector,
+    pub torque: JointVector<N>,
     /// h = (J^T)^+ K (q_v - q), the static wrench the robot applies.
     pub wrench: Vector6,
 }
 
-impl TaskContext {
+impl<const N: usize> TaskContext<N> {
     pub fn new(
-        model: &RobotModel,
-        q: &JointVector,
-        q_v: &JointVector,
-        stiffness: &JointVector,
+        model: &RobotModel<N>,
+        q: &JointVector<N>,
+        q_v: &JointVector<N>,
+        stiffness: &JointVector<N>,
         settings: &PinvSettings,
-    ) -> Self {
+    ) -> Result<Self, NumericalFailure> {
         let poses = forward_kinematics(model, q);
         let jacobian = tcp_jacobian(model, &poses);
-        let jacobian_t_pinv = transpose_pinv(&jacobian, settings);
+        let jacobian_t_pinv = transpose_pinv(&jacobian, settings)?;
         let virtual_poses = forward_kinematics(model, q_v);
         let torque = stiffness.component_mul(&(q_v - q));
-        TaskContext {
+        Ok(TaskContext {
             q: *q,
             q_v: *q_v,
             stiffness: *stiffness,
@@ -264,7 +266,7 @@ impl TaskContext {
             virtual_jacobian: tcp_jacobian(model, &virtual_poses),
             torque,
             wrench: jacobian_t_pinv * torque,
-        }
+        })
     }
 
     /// Translational part f of the estimated wrench.
@@ -274,29 +276,38 @@ impl TaskContext {
 }
 
 /// (J^T)^+ = (J J^T)^-1 J for a well-conditioned J (Cholesky); near a
-/// singularity (a Cholesky pivot below the damping onset) by SVD with the
-/// singular-value handling of `settings`.
-pub fn transpose_pinv(jacobian: &Jacobian, settings: &PinvSettings) -> SMatrix<f64, 6, NJ> {
+/// singularity (a Cholesky pivot below the damping onset) from the SVD
+/// J = U Sigma V^T as (J^T)^+ = sum_k u_k (1/s_k) v_k^T, with the singular-value
+/// handling of `settings`. A non-finite J is an error.
+pub fn transpose_pinv<const N: usize>(
+    jacobian: &Jacobian<N>,
+    settings: &PinvSettings,
+) -> Result<SMatrix<f64, 6, N>, NumericalFailure> {
     let scale = jacobian.norm();
-    if let Some(cholesky) = (jacobian * jacobian.transpose()).cholesky() {
+    if !scale.is_finite() {
+        return Err(NumericalFailure);
+    }
+    let gram = jacobian * jacobian.transpose();
+    if let Some(cholesky) = gram.cholesky() {
         let smallest_pivot = cholesky.l_dirty().diagonal().min();
         if smallest_pivot >= settings.damping_onset * scale {
-            return cholesky.solve(jacobian);
+            return Ok(cholesky.solve(jacobian));
         }
     }
-    let svd = jacobian.svd(true, true);
-    let (u, v_t) = (svd.u.expect("computed"), svd.v_t.expect("computed"));
-    let mut result = SMatrix::<f64, 6, NJ>::zeros();
+    let svd = row_svd(jacobian).ok_or(NumericalFailure)?;
+    let mut result = SMatrix::<f64, 6, N>::zeros();
     for k in 0..6 {
-        if let Some(inverse) = settings.inverse(svd.singular_values[k], scale) {
-            // J = sum u_k s_k v_k^T, so (J^T)^+ = sum u_k (1/s_k) v_k^T.
-            result += u.column(k) * v_t.row(k) * inverse;
+        if let Some(inverse) = settings.inverse(svd.sigma[k], scale) {
+            result += svd.u_t.row(k).transpose() * svd.v_t.row(k) * inverse;
         }
     }
-    result
+    Ok(result)
 }
 
 /// J^+, as [`transpose_pinv`] computes it.
-pub fn pinv(jacobian: &Jacobian, settings: &PinvSettings) -> SMatrix<f64, NJ, 6> {
-    transpose_pinv(jacobian, settings).transpose()
+pub fn pinv<const N: usize>(
+    jacobian: &Jacobian<N>,
+    settings: &PinvSettings,
+) -> Result<SMatrix<f64, N, 6>, NumericalFailure> {
+    transpose_pinv(jacobian, settings).map(|p| p.transpose())
 }

@@ -114,10 +114,10 @@ fn io_error(error: impl std::error::Error + Send + Sync + 'static) -> std::io::E
 }
 
 /// Writes a run to a Rerun recording as it goes (an [`Observer`]).
-pub struct Recorder {
+pub struct Recorder<const N: usize> {
     /// `None` once finished.
     stream: Option<RecordingStream>,
-    robot: Arc<RobotModel>,
+    robot: Arc<RobotModel<N>>,
     dt: f64,
     /// The 3D state is logged every this many steps.
     frame_every: u64,
@@ -133,20 +133,20 @@ pub struct Recorder {
 /// 3D frames buffered before they are sent.
 const FRAME_BATCH: usize = 128;
 
-impl Recorder {
+impl<const N: usize> Recorder<N> {
     /// A recording of `setup`'s run into the file `path`, the 3D state at `rate_hz`.
-    pub fn create(path: &Path, setup: &Setup, rate_hz: f64) -> Result<Self, RecordError> {
-        let stream = builder(setup, rate_hz)?.save(path)?;
+    pub fn create(path: &Path, setup: &Setup<N>, rate_hz: f64) -> Result<Self, RecordError> {
+        let stream = builder(&setup.scene, rate_hz)?.save(path)?;
         Ok(Recorder::new(stream, setup, rate_hz))
     }
 
     /// A recording kept in memory (for tests): the messages are in the returned storage.
-    pub fn memory(setup: &Setup, rate_hz: f64) -> Result<(Self, MemorySinkStorage), RecordError> {
-        let (stream, storage) = builder(setup, rate_hz)?.memory()?;
+    pub fn memory(setup: &Setup<N>, rate_hz: f64) -> Result<(Self, MemorySinkStorage), RecordError> {
+        let (stream, storage) = builder(&setup.scene, rate_hz)?.memory()?;
         Ok((Recorder::new(stream, setup, rate_hz), storage))
     }
 
-    fn new(stream: RecordingStream, setup: &Setup, rate_hz: f64) -> Self {
+    fn new(stream: RecordingStream, setup: &Setup<N>, rate_hz: f64) -> Self {
         stream.set_log_time_enabled(false);
         let dt = setup.scene.sim.dt;
         Recorder {
@@ -201,9 +201,8 @@ pub fn check_rate(rate_hz: f64) -> Result<(), RecordError> {
     }
 }
 
-fn builder(setup: &Setup, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
+fn builder(scene: &crate::scene::Scene, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
     check_rate(rate_hz)?;
-    let scene = &setup.scene;
     Ok(RecordingStreamBuilder::new("mechlab")
         .enabled(true)
         .recording_name(format!("{} ({})", scene.name, strategy_name(scene.controller.strategy)))
@@ -242,8 +241,8 @@ fn blueprint() -> Blueprint {
         )
 }
 
-impl Observer for Recorder {
-    fn start(&mut self, setup: &Setup, world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for Recorder<N> {
+    fn start(&mut self, setup: &Setup<N>, world: &World<N>) -> std::io::Result<()> {
         let stream = open(&self.stream)?;
         scene::log_static(stream, &setup.robot, &setup.scene.mechanism, world).map_err(io_error)?;
         self.handle_path.extend(world.mechanism_state().handle);
@@ -251,7 +250,7 @@ impl Observer for Recorder {
         self.record_pending_frame()
     }
 
-    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()> {
+    fn step(&mut self, sample: &StepSample<N>, world: &World<N>) -> std::io::Result<()> {
         self.plots.push(open(&self.stream)?, sample).map_err(io_error)?;
         self.handle_path.extend(world.mechanism_state().handle);
         let steps = sample.step + 1;

@@ -5,7 +5,6 @@
 use rerun::{EntityPath, RecordingStream, RecordingStreamResult, Scalars, SeriesLines};
 
 use super::{ESTIMATED_COLOR, MEASURED_COLOR, TimeIndex};
-use crate::robot::NJ;
 use crate::run::StepSample;
 
 /// Steps buffered before they are sent.
@@ -57,16 +56,16 @@ impl Quantity {
         }
     }
 
-    /// Values per step: one, or one per joint.
-    fn width(self) -> usize {
+    /// Values per step: one, or one per joint of an arm with `joints` joints.
+    fn width(self, joints: usize) -> usize {
         match self {
-            Quantity::Q | Quantity::Qv | Quantity::Tau => NJ,
+            Quantity::Q | Quantity::Qv | Quantity::Tau => joints,
             _ => 1,
         }
     }
 
     /// Appends the step's `width()` values to `column`.
-    fn push_values(self, s: &StepSample, column: &mut Vec<f64>) {
+    fn push_values<const N: usize>(self, s: &StepSample<N>, column: &mut Vec<f64>) {
         let scalar = match self {
             Quantity::FPerpEstimated => s.f_perp_est,
             Quantity::FPerpMeasured => s.f_perp_meas,
@@ -81,15 +80,15 @@ impl Quantity {
         column.push(scalar);
     }
 
-    /// The legend entries (and colour) of the lines.
-    fn style(self) -> SeriesLines {
+    /// The legend entries (and colour) of the lines of an arm with `joints` joints.
+    fn style(self, joints: usize) -> SeriesLines {
         let names = |name: &str| SeriesLines::new().with_names([name.to_string()]);
         match self {
             Quantity::FPerpEstimated | Quantity::FAlongDEstimated => names("estimated").with_colors([ESTIMATED_COLOR]),
             Quantity::FPerpMeasured | Quantity::FAlongDMeasured => names("measured").with_colors([MEASURED_COLOR]),
             Quantity::Opening => names("opening"),
             Quantity::Q | Quantity::Qv | Quantity::Tau => {
-                SeriesLines::new().with_names((1..=NJ).map(|j| format!("joint {j}")))
+                SeriesLines::new().with_names((1..=joints).map(|j| format!("joint {j}")))
             }
             Quantity::TaskError(level) => names(&format!("level {}", level + 1)),
         }
@@ -102,6 +101,8 @@ pub struct PlotBuffer {
     quantities: Vec<(Quantity, EntityPath)>,
     /// Priority levels the buffered steps report.
     levels: Option<usize>,
+    /// Joints of the arm.
+    joints: usize,
     times: TimeIndex,
     /// `values[i]` belongs to `quantities[i]`.
     values: Vec<Vec<f64>>,
@@ -109,10 +110,15 @@ pub struct PlotBuffer {
 
 impl PlotBuffer {
     /// Buffers one step; sends a full batch, or the steps before the controller's level count changed.
-    pub fn push(&mut self, stream: &RecordingStream, sample: &StepSample) -> RecordingStreamResult<()> {
+    pub fn push<const N: usize>(
+        &mut self,
+        stream: &RecordingStream,
+        sample: &StepSample<N>,
+    ) -> RecordingStreamResult<()> {
         let levels = sample.diagnostics.level_count;
         if self.levels != Some(levels) {
             self.send(stream)?;
+            self.joints = N;
             self.start_series(stream, levels)?;
         }
         self.times.push(sample.t, sample.step);
@@ -135,10 +141,10 @@ impl PlotBuffer {
         self.values = self
             .quantities
             .iter()
-            .map(|(q, _)| Vec::with_capacity(BATCH_STEPS * q.width()))
+            .map(|(q, _)| Vec::with_capacity(BATCH_STEPS * q.width(self.joints)))
             .collect();
         for (quantity, path) in &self.quantities {
-            stream.log_static(path.clone(), &quantity.style())?;
+            stream.log_static(path.clone(), &quantity.style(self.joints))?;
         }
         Ok(())
     }
@@ -151,7 +157,8 @@ impl PlotBuffer {
         let rows = self.times.len();
         let times = self.times.take_columns();
         for ((quantity, path), column) in self.quantities.iter().zip(&mut self.values) {
-            let scalars = Scalars::new(column.drain(..)).columns(std::iter::repeat_n(quantity.width(), rows))?;
+            let width = quantity.width(self.joints);
+            let scalars = Scalars::new(column.drain(..)).columns(std::iter::repeat_n(width, rows))?;
             stream.send_columns(path.clone(), times.clone(), scalars)?;
         }
         Ok(())

@@ -10,7 +10,7 @@ use rerun::{
 };
 
 use super::{ESTIMATED_COLOR, MEASURED_COLOR, TimeIndex, rgb};
-use crate::robot::{Geometry, NJ, RobotModel, Shape};
+use crate::robot::{Geometry, RobotModel, Shape};
 use crate::run::StepSample;
 use crate::scene::{Mechanism, MechanismKind};
 use crate::sim::World;
@@ -118,14 +118,14 @@ impl OrientedBox {
 
 /// Logs the static parts of the scene: coordinates, link shapes, mechanism, arrow styles.
 /// `world` is the world at the start (mechanism closed).
-pub fn log_static(
+pub fn log_static<const N: usize>(
     stream: &RecordingStream,
-    robot: &RobotModel,
+    robot: &RobotModel<N>,
     mechanism: &Mechanism,
-    world: &World,
+    world: &World<N>,
 ) -> RecordingStreamResult<()> {
     stream.log_static(WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    for link in &robot.links {
+    for link in robot.links() {
         let link_path = link_path(&link.name);
         for (k, shape) in link.visuals.iter().enumerate() {
             log_shape(
@@ -135,7 +135,8 @@ pub fn log_static(
             )?;
         }
     }
-    stream.log_static(link_path(&robot.links[0].name), &transform(&world.link_poses()[0]))?;
+    let base = world.link_poses(&robot.tcp_offset).base;
+    stream.log_static(link_path(&robot.links()[0].name), &transform(&base))?;
     log_mechanism(stream, mechanism, world)?;
     for (path, color, radius) in ARROWS {
         stream.log_static(
@@ -195,7 +196,11 @@ fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> Reco
 
 /// The mechanism: its moving part and handle in the moving body's frame, the cabinet
 /// outline and the guide (prismatic) or hinge line (revolute) fixed in the world.
-fn log_mechanism(stream: &RecordingStream, mechanism: &Mechanism, world: &World) -> RecordingStreamResult<()> {
+fn log_mechanism<const N: usize>(
+    stream: &RecordingStream,
+    mechanism: &Mechanism,
+    world: &World<N>,
+) -> RecordingStreamResult<()> {
     let body = world.mechanism_pose();
     let handle = mechanism.handle;
     let axis = mechanism.axis.into_inner();
@@ -267,12 +272,10 @@ const ARROWS: [(&str, Color, f32); 4] = [
     (TANGENT_TRUE, TANGENT_COLOR, DIRECTION_ARROW_RADIUS),
 ];
 
-/// How many entities move: the arm's links (not its base) and the mechanism's moving part.
-const MOVING: usize = NJ + 1;
-
-/// The entities moved by transforms, in the order of [`Frame::poses`].
-pub fn moving_entities(robot: &RobotModel) -> Vec<EntityPath> {
-    let links = robot.links[1..].iter().map(|link| link_path(&link.name));
+/// The entities moved by transforms, in the order of [`Frame::poses`]: the arm's
+/// links (not its base) and the mechanism's moving part.
+pub fn moving_entities<const N: usize>(robot: &RobotModel<N>) -> Vec<EntityPath> {
+    let links = robot.links()[1..].iter().map(|link| link_path(&link.name));
     links.chain([EntityPath::from(MECHANISM_MOVING)]).collect()
 }
 
@@ -280,26 +283,26 @@ pub fn moving_entities(robot: &RobotModel) -> Vec<EntityPath> {
 type Arrow = (Vector3<f64>, Vector3<f64>);
 
 /// The moving state of the scene at one instant.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Frame {
     /// World poses of the [`moving_entities`].
-    poses: [Isometry3<f64>; MOVING],
+    poses: Vec<Isometry3<f64>>,
     /// The [`ARROWS`], to scale; none before the first step.
     arrows: Option<[Arrow; 4]>,
 }
 
 impl Frame {
     /// The world as simulated (after the step of `sample`, with that step's forces and directions).
-    pub fn capture(world: &World, robot: &RobotModel, sample: Option<&StepSample>) -> Self {
-        let links = world.link_poses();
-        let tcp = (links[NJ] * robot.tcp_offset).translation.vector;
+    pub fn capture<const N: usize>(world: &World<N>, robot: &RobotModel<N>, sample: Option<&StepSample<N>>) -> Self {
+        let links = world.link_poses(&robot.tcp_offset);
+        let tcp = links.tcp.translation.vector;
         // Drawn ending on the handle's surface: beyond the tool point lies the tool itself.
         let ending_at_handle = |vector: Vector3<f64>| {
             let end = tcp - vector.try_normalize(1e-12).unwrap_or_default() * HANDLE_RADIUS;
             (end - vector, vector)
         };
         Frame {
-            poses: std::array::from_fn(|i| if i < NJ { links[i + 1] } else { world.mechanism_pose() }),
+            poses: links.moving.iter().copied().chain([world.mechanism_pose()]).collect(),
             arrows: sample.map(|s| {
                 [
                     s.f_est * FORCE_SCALE,
@@ -317,7 +320,7 @@ impl Frame {
 #[derive(Default)]
 pub struct FrameBuffer {
     pose_times: TimeIndex,
-    poses: Vec<[Isometry3<f64>; MOVING]>,
+    poses: Vec<Vec<Isometry3<f64>>>,
     arrow_times: TimeIndex,
     arrows: Vec<[Arrow; 4]>,
 }
@@ -325,7 +328,7 @@ pub struct FrameBuffer {
 impl FrameBuffer {
     pub fn push(&mut self, t: f64, step: u64, frame: &Frame) {
         self.pose_times.push(t, step);
-        self.poses.push(frame.poses);
+        self.poses.push(frame.poses.clone());
         if let Some(arrows) = frame.arrows {
             self.arrow_times.push(t, step);
             self.arrows.push(arrows);

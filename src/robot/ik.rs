@@ -40,10 +40,10 @@ impl Default for IkOptions {
 
 /// The best the solver reached when it did not converge.
 #[derive(Clone, Copy, Debug)]
-pub struct IkFailure {
+pub struct IkFailure<const N: usize> {
     pub position_error: f64,
     pub angle_error: f64,
-    pub q: JointVector,
+    pub q: JointVector<N>,
 }
 
 /// Rotation vector (axis * angle) that turns direction `from` onto `to`.
@@ -64,12 +64,12 @@ pub fn rotation_between(from: &Vector3<f64>, to: &Vector3<f64>) -> Vector3<f64> 
 }
 
 /// Solves for a configuration near `seed` that puts the tool point on `target`.
-pub fn solve_tool_target(
-    model: &RobotModel,
-    seed: &JointVector,
+pub fn solve_tool_target<const N: usize>(
+    model: &RobotModel<N>,
+    seed: &JointVector<N>,
     target: &ToolTarget,
     options: &IkOptions,
-) -> Result<JointVector, IkFailure> {
+) -> Result<JointVector<N>, IkFailure<N>> {
     let lower = model.lower_limits().add_scalar(options.limit_margin);
     let upper = model.upper_limits().add_scalar(-options.limit_margin);
     let mut q = seed.sup(&lower).inf(&upper);
@@ -93,7 +93,7 @@ pub fn solve_tool_target(
         error.fixed_rows_mut::<3>(3).copy_from(&swing);
         let gram = jac * jac.transpose() + Matrix6::identity() * options.damping.powi(2);
         let Some(chol) = gram.cholesky() else { break };
-        let mut step: JointVector = jac.transpose() * chol.solve(&error);
+        let mut step: JointVector<N> = jac.transpose() * chol.solve(&error);
         let largest = step.amax();
         if largest > options.max_step {
             step *= options.max_step / largest;

@@ -1,17 +1,18 @@
-//! The immutable description of a 7-joint serial arm and the algorithms that
-//! read it: forward kinematics, the geometric Jacobian at the tool point,
-//! gravity torques and the joint-space inertia. Plain functions of
-//! (model, configuration), f64 nalgebra only, no heap allocation.
+//! The immutable description of a serial arm with `N` actuated joints and the
+//! algorithms that read it: forward kinematics, the geometric Jacobian at the
+//! tool point, gravity torques and the joint-space inertia. Plain functions of
+//! (model, configuration), f64 nalgebra only, no heap allocation. The joint
+//! count is a const generic: every joint-space vector and matrix has a static size.
 
 use nalgebra::{Isometry3, Matrix3, SMatrix, SVector, Translation3, Unit, UnitQuaternion, Vector3};
 
-/// Number of actuated joints of the arm (the LWR 4+ has seven).
-pub const NJ: usize = 7;
+/// The joint counts mechlab supports (serial arms with 6 or 7 actuated joints).
+pub const SUPPORTED_JOINT_COUNTS: [usize; 2] = [6, 7];
 
 /// A joint-space vector (angles, rates, torques, stiffnesses).
-pub type JointVector = SVector<f64, NJ>;
-/// A 6 x 7 geometric Jacobian: linear velocity rows first, then angular, world frame.
-pub type Jacobian = SMatrix<f64, 6, NJ>;
+pub type JointVector<const N: usize> = SVector<f64, N>;
+/// A 6 x N geometric Jacobian: linear velocity rows first, then angular, world frame.
+pub type Jacobian<const N: usize> = SMatrix<f64, 6, N>;
 /// A 6-vector twist or wrench: linear (force) part first.
 pub type Vector6 = SVector<f64, 6>;
 
@@ -66,7 +67,8 @@ pub struct Link {
 }
 
 /// A revolute joint: the child link's frame sits at `origin` in the parent's
-/// frame, rotated by q about `axis`.
+/// frame, rotated by q about `axis`. A continuous joint has no position limits:
+/// `lower` is -inf and `upper` +inf.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     pub name: String,
@@ -80,77 +82,157 @@ pub struct Joint {
     pub effort: f64,
 }
 
-/// A fixed-base serial arm with `NJ` revolute joints and a tool point.
+/// A fixed-base serial arm with `N` revolute joints and a tool point.
 ///
-/// `links[0]` is the fixed base, `links[i + 1]` the link moved by `joints[i]`.
+/// `links[0]` is the fixed base, `links[i + 1]` the link moved by `joints[i]`
+/// (`N + 1` links; [`AnyRobot::new`] checks the counts).
 #[derive(Clone, Debug, PartialEq)]
-pub struct RobotModel {
+pub struct RobotModel<const N: usize> {
     pub name: String,
     /// Pose of the base link frame in the world.
     pub base: Isometry3<f64>,
-    pub links: [Link; NJ + 1],
-    pub joints: [Joint; NJ],
+    links: Vec<Link>,
+    pub joints: [Joint; N],
     /// Name of the tool-point link.
     pub tcp_link: String,
     /// Pose of the tool point in the last link's frame.
     pub tcp_offset: Isometry3<f64>,
 }
 
-/// World poses of every link frame for one configuration (`poses[0]` is the base).
+/// A robot model of one of the supported joint counts, as loaded from a description.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyRobot {
+    Six(RobotModel<6>),
+    Seven(RobotModel<7>),
+}
+
+impl AnyRobot {
+    /// The model of `links` (base first) and `joints`; `None` for an unsupported joint count.
+    pub fn new(
+        name: String,
+        base: Isometry3<f64>,
+        links: Vec<Link>,
+        joints: Vec<Joint>,
+        tcp_link: String,
+        tcp_offset: Isometry3<f64>,
+    ) -> Option<AnyRobot> {
+        fn model<const N: usize>(
+            name: String,
+            base: Isometry3<f64>,
+            links: Vec<Link>,
+            joints: Vec<Joint>,
+            tcp_link: String,
+            tcp_offset: Isometry3<f64>,
+        ) -> Option<RobotModel<N>> {
+            (links.len() == N + 1).then_some(())?;
+            Some(RobotModel {
+                name,
+                base,
+                links,
+                joints: joints.try_into().ok()?,
+                tcp_link,
+                tcp_offset,
+            })
+        }
+        match joints.len() {
+            6 => model(name, base, links, joints, tcp_link, tcp_offset).map(AnyRobot::Six),
+            7 => model(name, base, links, joints, tcp_link, tcp_offset).map(AnyRobot::Seven),
+            _ => None,
+        }
+    }
+
+    /// The number of actuated joints.
+    pub fn joint_count(&self) -> usize {
+        match self {
+            AnyRobot::Six(_) => 6,
+            AnyRobot::Seven(_) => 7,
+        }
+    }
+}
+
+/// World poses of every link frame for one configuration.
 #[derive(Clone, Copy, Debug)]
-pub struct LinkPoses {
-    pub links: [Isometry3<f64>; NJ + 1],
+pub struct LinkPoses<const N: usize> {
+    /// The base link.
+    pub base: Isometry3<f64>,
+    /// `moving[i]`: the link moved by joint i.
+    pub moving: [Isometry3<f64>; N],
     pub tcp: Isometry3<f64>,
 }
 
-impl LinkPoses {
+impl<const N: usize> LinkPoses<N> {
+    /// World pose of link `i` (0 = base, i = the link moved by joint i - 1).
+    pub fn link(&self, i: usize) -> &Isometry3<f64> {
+        if i == 0 { &self.base } else { &self.moving[i - 1] }
+    }
+
+    /// World poses of all N + 1 links, base first.
+    pub fn iter(&self) -> impl Iterator<Item = &Isometry3<f64>> {
+        std::iter::once(&self.base).chain(self.moving.iter())
+    }
+
     /// World axis of joint `i`.
-    pub fn joint_axis(&self, model: &RobotModel, i: usize) -> Vector3<f64> {
-        self.links[i + 1].rotation * model.joints[i].axis.into_inner()
+    pub fn joint_axis(&self, model: &RobotModel<N>, i: usize) -> Vector3<f64> {
+        self.moving[i].rotation * model.joints[i].axis.into_inner()
     }
 
     /// World position of joint `i`'s origin (a point on its axis).
     pub fn joint_origin(&self, i: usize) -> Vector3<f64> {
-        self.links[i + 1].translation.vector
+        self.moving[i].translation.vector
     }
 
     /// World centre of mass of link `i` (0 = base).
-    pub fn link_com(&self, model: &RobotModel, i: usize) -> Vector3<f64> {
-        self.links[i]
-            .transform_point(&model.links[i].inertial.com.into())
-            .coords
+    pub fn link_com(&self, model: &RobotModel<N>, i: usize) -> Vector3<f64> {
+        self.link(i).transform_point(&model.links[i].inertial.com.into()).coords
     }
 }
 
-impl RobotModel {
-    /// Lower joint limits.
-    pub fn lower_limits(&self) -> JointVector {
+impl<const N: usize> RobotModel<N> {
+    /// The N + 1 links, base first.
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    /// Joint i's position limits are finite (not a continuous joint).
+    pub fn is_limited(&self, i: usize) -> bool {
+        self.joints[i].lower.is_finite() && self.joints[i].upper.is_finite()
+    }
+
+    /// Lower joint limits (-inf for continuous joints).
+    pub fn lower_limits(&self) -> JointVector<N> {
         JointVector::from_fn(|i, _| self.joints[i].lower)
     }
 
-    /// Upper joint limits.
-    pub fn upper_limits(&self) -> JointVector {
+    /// Upper joint limits (+inf for continuous joints).
+    pub fn upper_limits(&self) -> JointVector<N> {
         JointVector::from_fn(|i, _| self.joints[i].upper)
     }
 
-    /// Middle of each joint's range: the configuration farthest from the limits.
-    pub fn mid_range(&self) -> JointVector {
-        (self.lower_limits() + self.upper_limits()) * 0.5
+    /// Middle of each joint's range: the configuration farthest from the limits
+    /// (0 for a continuous joint, which has no limits to keep away from).
+    pub fn mid_range(&self) -> JointVector<N> {
+        JointVector::from_fn(|i, _| {
+            if self.is_limited(i) {
+                (self.joints[i].lower + self.joints[i].upper) * 0.5
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Effort limits [N m].
-    pub fn effort_limits(&self) -> JointVector {
+    pub fn effort_limits(&self) -> JointVector<N> {
         JointVector::from_fn(|i, _| self.joints[i].effort)
     }
 
     /// Velocity limits [rad/s].
-    pub fn velocity_limits(&self) -> JointVector {
+    pub fn velocity_limits(&self) -> JointVector<N> {
         JointVector::from_fn(|i, _| self.joints[i].velocity)
     }
 
     /// Whether every joint of `q` lies within its limits (with `margin` rad inside).
-    pub fn within_limits(&self, q: &JointVector, margin: f64) -> bool {
-        (0..NJ).all(|i| q[i] >= self.joints[i].lower + margin && q[i] <= self.joints[i].upper - margin)
+    pub fn within_limits(&self, q: &JointVector<N>, margin: f64) -> bool {
+        (0..N).all(|i| q[i] >= self.joints[i].lower + margin && q[i] <= self.joints[i].upper - margin)
     }
 
     /// Total mass of the moving links [kg].
@@ -160,27 +242,35 @@ impl RobotModel {
 }
 
 /// Forward kinematics: world poses of all links and of the tool point.
-pub fn forward_kinematics(model: &RobotModel, q: &JointVector) -> LinkPoses {
-    let mut links = [model.base; NJ + 1];
+pub fn forward_kinematics<const N: usize>(model: &RobotModel<N>, q: &JointVector<N>) -> LinkPoses<N> {
+    let mut moving = [model.base; N];
+    let mut parent = model.base;
     for (i, joint) in model.joints.iter().enumerate() {
         let rotation = UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
-        links[i + 1] = links[i] * joint.origin * Isometry3::from_parts(Translation3::identity(), rotation);
+        parent = parent * joint.origin * Isometry3::from_parts(Translation3::identity(), rotation);
+        moving[i] = parent;
     }
     LinkPoses {
-        links,
-        tcp: links[NJ] * model.tcp_offset,
+        base: model.base,
+        moving,
+        tcp: parent * model.tcp_offset,
     }
 }
 
 /// Geometric Jacobian of the tool point, world frame, linear rows first:
 /// column i = [a_i x (p_tcp - p_i); a_i].
-pub fn tcp_jacobian(model: &RobotModel, poses: &LinkPoses) -> Jacobian {
-    point_jacobian(model, poses, NJ, &poses.tcp.translation.vector)
+pub fn tcp_jacobian<const N: usize>(model: &RobotModel<N>, poses: &LinkPoses<N>) -> Jacobian<N> {
+    point_jacobian(model, poses, N, &poses.tcp.translation.vector)
 }
 
-/// Geometric Jacobian of a point fixed to link `link` (1..=NJ), world frame.
-pub fn point_jacobian(model: &RobotModel, poses: &LinkPoses, link: usize, point: &Vector3<f64>) -> Jacobian {
-    let mut jac = Jacobian::zeros();
+/// Geometric Jacobian of a point fixed to link `link` (1..=N), world frame.
+pub fn point_jacobian<const N: usize>(
+    model: &RobotModel<N>,
+    poses: &LinkPoses<N>,
+    link: usize,
+    point: &Vector3<f64>,
+) -> Jacobian<N> {
+    let mut jac = Jacobian::<N>::zeros();
     for i in 0..link {
         let axis = poses.joint_axis(model, i);
         let lever = point - poses.joint_origin(i);
@@ -192,12 +282,16 @@ pub fn point_jacobian(model: &RobotModel, poses: &LinkPoses, link: usize, point:
 
 /// Joint torques that hold the arm still against `gravity` (the generalized
 /// gravity force G(q) of M qdd + C qd + G = tau).
-pub fn gravity_torques(model: &RobotModel, poses: &LinkPoses, gravity: &Vector3<f64>) -> JointVector {
+pub fn gravity_torques<const N: usize>(
+    model: &RobotModel<N>,
+    poses: &LinkPoses<N>,
+    gravity: &Vector3<f64>,
+) -> JointVector<N> {
     // Backward pass: mass and first moment of the subtree moved by each joint.
     let mut tau = JointVector::zeros();
     let mut mass = 0.0;
     let mut moment = Vector3::zeros(); // sum of m_i c_i
-    for i in (0..NJ).rev() {
+    for i in (0..N).rev() {
         let link = &model.links[i + 1];
         mass += link.inertial.mass;
         moment += link.inertial.mass * poses.link_com(model, i + 1);
@@ -209,22 +303,23 @@ pub fn gravity_torques(model: &RobotModel, poses: &LinkPoses, gravity: &Vector3<
 
 /// Diagonal of the joint-space inertia matrix M(q): the inertia each joint
 /// sees with all other joints locked (composite rigid body about its axis).
-pub fn mass_matrix_diagonal(model: &RobotModel, poses: &LinkPoses) -> JointVector {
-    let mut world_inertia = [Matrix3::zeros(); NJ + 1];
-    let mut com = [Vector3::zeros(); NJ + 1];
-    for i in 1..=NJ {
-        let rotation = poses.links[i].rotation.to_rotation_matrix();
-        world_inertia[i] = rotation.matrix() * model.links[i].inertial.inertia * rotation.matrix().transpose();
-        com[i] = poses.link_com(model, i);
+pub fn mass_matrix_diagonal<const N: usize>(model: &RobotModel<N>, poses: &LinkPoses<N>) -> JointVector<N> {
+    // Index i: the link moved by joint i (model link i + 1).
+    let mut world_inertia = [Matrix3::zeros(); N];
+    let mut com = [Vector3::zeros(); N];
+    for i in 0..N {
+        let rotation = poses.moving[i].rotation.to_rotation_matrix();
+        world_inertia[i] = rotation.matrix() * model.links[i + 1].inertial.inertia * rotation.matrix().transpose();
+        com[i] = poses.link_com(model, i + 1);
     }
     JointVector::from_fn(|j, _| {
         let axis = poses.joint_axis(model, j);
         let origin = poses.joint_origin(j);
-        ((j + 1)..=NJ)
+        (j..N)
             .map(|i| {
                 let r = com[i] - origin;
                 let r_perp = r - axis * axis.dot(&r);
-                axis.dot(&(world_inertia[i] * axis)) + model.links[i].inertial.mass * r_perp.norm_squared()
+                axis.dot(&(world_inertia[i] * axis)) + model.links[i + 1].inertial.mass * r_perp.norm_squared()
             })
             .sum()
     })

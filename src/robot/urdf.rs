@@ -9,7 +9,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::model::{Geometry, Inertial, Joint, Link, NJ, RobotModel, Shape};
+use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, SUPPORTED_JOINT_COUNTS, Shape};
 
 /// Which scene key a URDF problem belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,7 +51,7 @@ fn all_finite(values: &[f64]) -> bool {
 }
 
 /// Reads `path` and extracts the chain from its root to `tcp_link`, placed at `base` in the world.
-pub fn load_robot(path: &Path, tcp_link: &str, base: Isometry3<f64>) -> Result<RobotModel, UrdfProblem> {
+pub fn load_robot(path: &Path, tcp_link: &str, base: Isometry3<f64>) -> Result<AnyRobot, UrdfProblem> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
     let urdf = urdf_rs::read_from_string(&text)
@@ -63,7 +63,7 @@ pub fn load_robot(path: &Path, tcp_link: &str, base: Isometry3<f64>) -> Result<R
 }
 
 /// Extracts the serial chain from an already parsed URDF.
-pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f64>) -> Result<RobotModel, UrdfProblem> {
+pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f64>) -> Result<AnyRobot, UrdfProblem> {
     let links: HashMap<&str, &urdf_rs::Link> = urdf.links.iter().map(|l| (l.name.as_str(), l)).collect();
     if !links.contains_key(tcp_link) {
         return Err(problem(
@@ -115,15 +115,16 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
             ),
         ));
     }
-    if movable.len() != NJ {
+    if !SUPPORTED_JOINT_COUNTS.contains(&movable.len()) {
         return Err(problem(
             UrdfKey::TcpLink,
             format!(
-                "the chain from '{root}' to '{tcp_link}' has {} revolute joints; mechlab needs {NJ}",
+                "the chain from '{root}' to '{tcp_link}' has {} revolute joints; mechlab needs 6 or 7",
                 movable.len()
             ),
         ));
     }
+    let joint_count = movable.len();
 
     // Group the URDF links into NJ + 1 rigid bodies. `frame_of[name]` is the
     // pose of a URDF link's frame in the frame of the rigid body it belongs to.
@@ -131,7 +132,7 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
     let mut frame_of: HashMap<&str, Isometry3<f64>> = HashMap::new();
     body_of.insert(root, 0);
     frame_of.insert(root, Isometry3::identity());
-    let mut joints: Vec<Joint> = Vec::with_capacity(NJ);
+    let mut joints: Vec<Joint> = Vec::with_capacity(joint_count);
     let mut body = 0;
     for joint in &chain {
         let parent = joint.parent.link.as_str();
@@ -185,7 +186,7 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
         pending = rest;
     }
 
-    let mut bodies: Vec<Link> = (0..=NJ)
+    let mut bodies: Vec<Link> = (0..=joint_count)
         .map(|_| Link {
             name: String::new(),
             inertial: Inertial::massless(),
@@ -239,14 +240,15 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
         }
     }
 
-    Ok(RobotModel {
-        name: urdf.name.clone(),
+    Ok(AnyRobot::new(
+        urdf.name.clone(),
         base,
-        links: bodies.try_into().expect("NJ + 1 bodies"),
-        joints: joints.try_into().expect("NJ joints"),
-        tcp_link: tcp_link.to_string(),
+        bodies,
+        joints,
+        tcp_link.to_string(),
         tcp_offset,
-    })
+    )
+    .expect("a supported number of joints, one body more"))
 }
 
 fn revolute_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, UrdfProblem> {

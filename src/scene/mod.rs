@@ -12,7 +12,6 @@ use toml::{Table, Value};
 use crate::control::estimator::EstimatorKind;
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use crate::error::InputError;
-use crate::robot::{JointVector, NJ};
 use reader::{Section, dotted};
 
 /// The bundled KUKA LWR 4+ description, used when a scene names no URDF.
@@ -60,8 +59,10 @@ pub struct RobotSettings {
     pub urdf: UrdfSource,
     pub base_position: Vector3<f64>,
     pub base_rpy: [f64; 3],
-    pub initial_q: JointVector,
-    pub stiffness: JointVector,
+    /// Seed of the start pose, one angle per joint (the count is checked against the robot).
+    pub initial_q: Vec<f64>,
+    /// Joint stiffness K [N m/rad]: one number for all joints or one per joint.
+    pub stiffness: Vec<f64>,
     pub damping_ratio: f64,
     pub tcp_link: String,
 }
@@ -474,14 +475,6 @@ fn read_sim(s: &Section) -> Result<SimSettings, InputError> {
     })
 }
 
-fn joint_vector(s: &Section, key: &str, values: Vec<f64>) -> Result<JointVector, InputError> {
-    match values.len() {
-        1 => Ok(JointVector::repeat(values[0])),
-        NJ => Ok(JointVector::from_column_slice(&values)),
-        n => Err(s.error(key, format!("expected one number or {NJ} (one per joint), found {n}"))),
-    }
-}
-
 fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
     let urdf = match s.string("urdf")? {
         None => UrdfSource::Bundled,
@@ -490,13 +483,12 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
     };
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
     let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
-    let initial_q = s.required("initial_q", s.fixed_numbers("initial_q", NJ)?)?;
+    let initial_q = s.required("initial_q", s.numbers("initial_q")?)?;
     let stiffness = match s.table().get("stiffness") {
         None => return Err(s.error("stiffness", "missing required key")),
         Some(Value::Array(_)) => s.numbers("stiffness")?.expect("present"),
         Some(_) => vec![s.number("stiffness")?.expect("present")],
     };
-    let stiffness = joint_vector(s, "stiffness", stiffness)?;
     if let Some(k) = stiffness.iter().find(|k| **k <= 0.0 || **k > 1e5) {
         return Err(s.error("stiffness", format!("{k} N m/rad is outside (0, 100000]")));
     }
@@ -509,7 +501,7 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         urdf,
         base_position,
         base_rpy: [rpy.x, rpy.y, rpy.z],
-        initial_q: JointVector::from_column_slice(&initial_q),
+        initial_q,
         stiffness,
         damping_ratio,
         tcp_link,

@@ -10,8 +10,8 @@ use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternio
 use rapier3d::prelude::*;
 
 use crate::control::Measurement;
-use crate::robot::{JointVector, NJ, forward_kinematics};
-use crate::scene::{GraspKind, Latch, MechanismKind};
+use crate::robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
+use crate::scene::{GraspKind, Latch, Mechanism, MechanismKind};
 use crate::setup::Setup;
 
 type RVector = rapier3d::math::Vector;
@@ -77,6 +77,8 @@ struct MechanismJoint {
     coordinate: usize,
     /// Handle point in the moving body's frame.
     handle_local: Vector3<f64>,
+    /// The moving body's world pose when closed.
+    closed_pose: Isometry3<f64>,
     /// Opening direction or hinge axis, world frame.
     axis: Vector3<f64>,
     /// Hinge point (revolute).
@@ -84,24 +86,222 @@ struct MechanismJoint {
 }
 
 /// The mutable physical state of a run and the handles into it.
-pub struct World {
+pub struct World<const N: usize> {
     physics: PhysicsWorld,
-    links: [RigidBodyHandle; NJ + 1],
-    joints: [MultibodyJointHandle; NJ],
+    base: RigidBodyHandle,
+    /// `links[i]`: the body moved by joint i.
+    links: [RigidBodyHandle; N],
+    joints: [MultibodyJointHandle; N],
     /// Joint axes in their child link's frame.
-    joint_axes: [RVector; NJ],
+    joint_axes: [RVector; N],
     mechanism: MechanismJoint,
     latch: Option<Latch>,
     grasp: ImpulseJointHandle,
     compliant_grasp: bool,
     dt: f64,
     /// Joint rates over the last step, from successive joint readings.
-    joint_rates: JointVector,
+    joint_rates: JointVector<N>,
 }
 
-impl World {
+/// The arm's bodies and joints in a physics world.
+struct Arm<const N: usize> {
+    base: RigidBodyHandle,
+    links: [RigidBodyHandle; N],
+    joints: [MultibodyJointHandle; N],
+    joint_axes: [RVector; N],
+}
+
+/// Adds the arm as a multibody with a fixed base, placed at `q0`.
+fn build_arm<const N: usize>(physics: &mut PhysicsWorld, robot: &RobotModel<N>, q0: &JointVector<N>) -> Arm<N> {
+    let poses = forward_kinematics(robot, q0);
+    let base = physics.insert_body(RigidBodyBuilder::fixed().pose(to_rpose(&poses.base)));
+    let links: [RigidBodyHandle; N] = std::array::from_fn(|i| {
+        let inertial = &robot.links()[i + 1].inertial;
+        let mass = MassProperties::with_inertia_matrix(
+            to_rvector(&inertial.com),
+            inertial.mass as f32,
+            to_rmatrix(&inertial.inertia),
+        );
+        physics.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(to_rpose(&poses.moving[i]))
+                .additional_mass_properties(mass)
+                .can_sleep(false),
+        )
+    });
+    let joints: [MultibodyJointHandle; N] = std::array::from_fn(|i| {
+        let joint = &robot.joints[i];
+        let align = x_onto(&joint.axis);
+        let frame1 = joint.origin * Isometry3::from_parts(Translation3::identity(), align);
+        let frame2 = Isometry3::from_parts(Translation3::identity(), align);
+        let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(to_rpose(&frame1))
+            .local_frame2(to_rpose(&frame2))
+            .contacts_enabled(false);
+        if robot.is_limited(i) {
+            data = data.limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32]);
+        }
+        let parent = if i == 0 { base } else { links[i - 1] };
+        physics
+            .insert_multibody_joint(parent, links[i], data)
+            .expect("a serial chain has no loop")
+    });
+    let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
+    arm.forward_kinematics(&physics.bodies, true);
+    let mut displacement = vec![0.0f32; arm.ndofs()];
+    for (i, &handle) in joints.iter().enumerate() {
+        let link_id = physics.multibody_joints.get(handle).expect("joint").1;
+        let (arm, _) = physics.multibody_joints.get(joints[0]).expect("arm multibody");
+        let dof = arm.link(link_id).expect("link").assembly_id();
+        displacement[dof] = q0[i] as f32;
+    }
+    let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
+    arm.apply_displacements(&displacement);
+    // No hidden joint damping: the impedance law is the only damping.
+    arm.damping_mut().fill(0.0);
+    arm.forward_kinematics(&physics.bodies, true);
+    arm.update_rigid_bodies(&mut physics.bodies, true);
+    Arm {
+        base,
+        links,
+        joints,
+        joint_axes: robot.joints.each_ref().map(|j| to_rvector(&j.axis)),
+    }
+}
+
+/// Adds the mechanism: a fixed frame and the moving part on one joint, with its
+/// limits, dry friction, viscous damping and return spring.
+fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint {
+    let align = x_onto(&m.axis);
+    let (origin, com, inertia, mask, axis, coordinate, hinge) = match m.kind {
+        MechanismKind::Prismatic => (
+            m.handle,
+            Vector3::zeros(),
+            m.mass * 0.01,
+            JointAxesMask::LOCKED_PRISMATIC_AXES,
+            JointAxis::LinX,
+            0,
+            None,
+        ),
+        MechanismKind::Revolute { hinge } => {
+            // Closest point of the hinge line to the handle; the centre of mass lies halfway.
+            let a = m.axis.into_inner();
+            let on_axis = hinge + a * a.dot(&(m.handle - hinge));
+            let com = (m.handle - on_axis) * 0.5;
+            let about_com = (m.inertia - m.mass * com.norm_squared()).max(1e-6);
+            (
+                on_axis,
+                com,
+                about_com,
+                JointAxesMask::LOCKED_REVOLUTE_AXES,
+                JointAxis::AngX,
+                3,
+                Some(on_axis),
+            )
+        }
+    };
+    let frame = physics.insert_body(RigidBodyBuilder::fixed());
+    let body = physics.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(to_rvector(&origin))
+            .additional_mass_properties(MassProperties::new(
+                to_rvector(&com),
+                m.mass as f32,
+                RVector::splat(inertia as f32),
+            ))
+            .can_sleep(false),
+    );
+    let data = GenericJointBuilder::new(mask)
+        .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
+        .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
+        .limits(axis, [m.range[0] as f32, m.range[1] as f32])
+        .contacts_enabled(false);
+    let handle = physics
+        .insert_multibody_joint(frame, body, data)
+        .expect("the mechanism joint has no loop");
+    let (mb, link_id) = physics.multibody_joints.get_mut(handle).expect("mechanism");
+    mb.forward_kinematics(&physics.bodies, true);
+    let dof = mb.link(link_id).expect("link").assembly_id();
+    mb.damping_mut().fill(0.0);
+    mb.damping_mut()[dof] = m.damping as f32;
+    mb.frictions_mut()[dof] = m.friction as f32;
+    if let Some(link) = mb.link_mut(link_id) {
+        link.joint.set_spring(coordinate, m.spring as f32, 0.0);
+    }
+    MechanismJoint {
+        handle,
+        body,
+        coordinate,
+        handle_local: m.handle - origin,
+        closed_pose: Isometry3::from_parts(Translation3::from(origin), UnitQuaternion::identity()),
+        axis: m.axis.into_inner(),
+        hinge,
+    }
+}
+
+/// Closes the grasp between the tool link (tool point at `tcp_offset` in it, at
+/// world pose `tcp`) and the mechanism's moving part, satisfied at the start.
+/// Returns the joint and whether it is compliant.
+fn build_grasp(
+    physics: &mut PhysicsWorld,
+    grasp: &GraspKind,
+    tool: RigidBodyHandle,
+    tcp_offset: &Isometry3<f64>,
+    tcp: &Isometry3<f64>,
+    mechanism: &MechanismJoint,
+) -> (ImpulseJointHandle, bool) {
+    let handle_in_part = mechanism.closed_pose.inverse() * tcp;
+    let (frame1, frame2) = (to_rpose(tcp_offset), to_rpose(&handle_in_part));
+    let (data, compliant): (GenericJoint, bool) = match *grasp {
+        GraspKind::Rigid => (
+            FixedJointBuilder::new()
+                .local_frame1(frame1)
+                .local_frame2(frame2)
+                .contacts_enabled(false)
+                .build()
+                .into(),
+            false,
+        ),
+        GraspKind::Compliant {
+            linear_stiffness,
+            angular_stiffness,
+            linear_damping,
+            angular_damping,
+        } => {
+            let mut builder = GenericJointBuilder::new(JointAxesMask::empty())
+                .local_frame1(frame1)
+                .local_frame2(frame2)
+                .contacts_enabled(false);
+            for (axes, k, c) in [
+                (
+                    [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ],
+                    linear_stiffness,
+                    linear_damping,
+                ),
+                (
+                    [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ],
+                    angular_stiffness,
+                    angular_damping,
+                ),
+            ] {
+                for a in axes {
+                    builder = builder
+                        .motor_model(a, MotorModel::ForceBased)
+                        .motor_position(a, 0.0, k as f32, c as f32);
+                }
+            }
+            (builder.build(), true)
+        }
+    };
+    (
+        physics.impulse_joints.insert(tool, mechanism.body, data, true),
+        compliant,
+    )
+}
+
+impl<const N: usize> World<N> {
     /// Builds the world of a set-up scene with the arm at its start pose and the grasp closed.
-    pub fn new(setup: &Setup) -> World {
+    pub fn new(setup: &Setup<N>) -> World<N> {
         let scene = &setup.scene;
         let robot = &setup.robot;
         let mut physics = PhysicsWorld::new();
@@ -109,182 +309,26 @@ impl World {
         physics.integration_parameters.dt = scene.sim.dt as f32;
         physics.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
 
-        // The arm: a fixed base and NJ dynamic links, placed at the start pose.
-        let poses = forward_kinematics(robot, &setup.q0);
-        let base = physics.insert_body(RigidBodyBuilder::fixed().pose(to_rpose(&poses.links[0])));
-        let mut links = [base; NJ + 1];
-        for (link, (pose, description)) in links.iter_mut().zip(poses.links.iter().zip(&robot.links)).skip(1) {
-            let inertial = &description.inertial;
-            let mass = MassProperties::with_inertia_matrix(
-                to_rvector(&inertial.com),
-                inertial.mass as f32,
-                to_rmatrix(&inertial.inertia),
-            );
-            *link = physics.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(to_rpose(pose))
-                    .additional_mass_properties(mass)
-                    .can_sleep(false),
-            );
-        }
-        let mut joints = Vec::with_capacity(NJ);
-        let mut joint_axes = [RVector::X; NJ];
-        for (i, joint) in robot.joints.iter().enumerate() {
-            let align = x_onto(&joint.axis);
-            let frame1 = joint.origin * Isometry3::from_parts(Translation3::identity(), align);
-            let frame2 = Isometry3::from_parts(Translation3::identity(), align);
-            let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(to_rpose(&frame1))
-                .local_frame2(to_rpose(&frame2))
-                .limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32])
-                .contacts_enabled(false);
-            let handle = physics
-                .insert_multibody_joint(links[i], links[i + 1], data)
-                .expect("a serial chain has no loop");
-            joints.push(handle);
-            joint_axes[i] = to_rvector(&joint.axis);
-        }
-        let joints: [MultibodyJointHandle; NJ] = joints.try_into().expect("NJ joints");
-        {
-            let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
-            arm.forward_kinematics(&physics.bodies, true);
-            let mut displacement = vec![0.0f32; arm.ndofs()];
-            for (i, &handle) in joints.iter().enumerate() {
-                let link_id = physics.multibody_joints.get(handle).expect("joint").1;
-                let (arm, _) = physics.multibody_joints.get(joints[0]).expect("arm multibody");
-                let dof = arm.link(link_id).expect("link").assembly_id();
-                displacement[dof] = setup.q0[i] as f32;
-            }
-            let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
-            arm.apply_displacements(&displacement);
-            // No hidden joint damping: the impedance law is the only damping.
-            arm.damping_mut().fill(0.0);
-            arm.forward_kinematics(&physics.bodies, true);
-            arm.update_rigid_bodies(&mut physics.bodies, true);
-        }
-
-        // The mechanism: a fixed frame and the moving part on one joint.
-        let m = &scene.mechanism;
-        let align = x_onto(&m.axis);
-        let (origin, com, inertia, mask, axis, coordinate, hinge) = match m.kind {
-            MechanismKind::Prismatic => (
-                m.handle,
-                Vector3::zeros(),
-                m.mass * 0.01,
-                JointAxesMask::LOCKED_PRISMATIC_AXES,
-                JointAxis::LinX,
-                0,
-                None,
-            ),
-            MechanismKind::Revolute { hinge } => {
-                // Closest point of the hinge line to the handle; the centre of mass lies halfway.
-                let a = m.axis.into_inner();
-                let on_axis = hinge + a * a.dot(&(m.handle - hinge));
-                let com = (m.handle - on_axis) * 0.5;
-                let about_com = (m.inertia - m.mass * com.norm_squared()).max(1e-6);
-                (
-                    on_axis,
-                    com,
-                    about_com,
-                    JointAxesMask::LOCKED_REVOLUTE_AXES,
-                    JointAxis::AngX,
-                    3,
-                    Some(on_axis),
-                )
-            }
-        };
-        let frame = physics.insert_body(RigidBodyBuilder::fixed());
-        let body = physics.insert_body(
-            RigidBodyBuilder::dynamic()
-                .translation(to_rvector(&origin))
-                .additional_mass_properties(MassProperties::new(
-                    to_rvector(&com),
-                    m.mass as f32,
-                    RVector::splat(inertia as f32),
-                ))
-                .can_sleep(false),
+        let arm = build_arm(&mut physics, robot, &setup.q0);
+        let mechanism = build_mechanism(&mut physics, &scene.mechanism);
+        let tcp = forward_kinematics(robot, &setup.q0).tcp;
+        let tool = arm.links[N - 1];
+        let (grasp, compliant_grasp) = build_grasp(
+            &mut physics,
+            &scene.grasp.kind,
+            tool,
+            &robot.tcp_offset,
+            &tcp,
+            &mechanism,
         );
-        let data = GenericJointBuilder::new(mask)
-            .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
-            .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
-            .limits(axis, [m.range[0] as f32, m.range[1] as f32])
-            .contacts_enabled(false);
-        let mechanism_joint = physics
-            .insert_multibody_joint(frame, body, data)
-            .expect("the mechanism joint has no loop");
-        {
-            let (mb, link_id) = physics.multibody_joints.get_mut(mechanism_joint).expect("mechanism");
-            mb.forward_kinematics(&physics.bodies, true);
-            let dof = mb.link(link_id).expect("link").assembly_id();
-            mb.damping_mut().fill(0.0);
-            mb.damping_mut()[dof] = m.damping as f32;
-            mb.frictions_mut()[dof] = m.friction as f32;
-            if let Some(link) = mb.link_mut(link_id) {
-                link.joint.set_spring(coordinate, m.spring as f32, 0.0);
-            }
-        }
-
-        // The grasp: tool point to handle, satisfied at the start.
-        let tcp = poses.tcp;
-        let handle_in_body = Isometry3::from_parts(Translation3::from(-origin), UnitQuaternion::identity()) * tcp;
-        let (frame1, frame2) = (to_rpose(&robot.tcp_offset), to_rpose(&handle_in_body));
-        let (grasp_data, compliant_grasp): (GenericJoint, bool) = match scene.grasp.kind {
-            GraspKind::Rigid => (
-                FixedJointBuilder::new()
-                    .local_frame1(frame1)
-                    .local_frame2(frame2)
-                    .contacts_enabled(false)
-                    .build()
-                    .into(),
-                false,
-            ),
-            GraspKind::Compliant {
-                linear_stiffness,
-                angular_stiffness,
-                linear_damping,
-                angular_damping,
-            } => {
-                let mut builder = GenericJointBuilder::new(JointAxesMask::empty())
-                    .local_frame1(frame1)
-                    .local_frame2(frame2)
-                    .contacts_enabled(false);
-                for (axes, k, c) in [
-                    (
-                        [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ],
-                        linear_stiffness,
-                        linear_damping,
-                    ),
-                    (
-                        [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ],
-                        angular_stiffness,
-                        angular_damping,
-                    ),
-                ] {
-                    for a in axes {
-                        builder = builder
-                            .motor_model(a, MotorModel::ForceBased)
-                            .motor_position(a, 0.0, k as f32, c as f32);
-                    }
-                }
-                (builder.build(), true)
-            }
-        };
-        let grasp = physics.impulse_joints.insert(links[NJ], body, grasp_data, true);
-
         World {
             physics,
-            links,
-            joints,
-            joint_axes,
-            mechanism: MechanismJoint {
-                handle: mechanism_joint,
-                body,
-                coordinate,
-                handle_local: m.handle - origin,
-                axis: m.axis.into_inner(),
-                hinge,
-            },
-            latch: m.latch,
+            base: arm.base,
+            links: arm.links,
+            joints: arm.joints,
+            joint_axes: arm.joint_axes,
+            mechanism,
+            latch: scene.mechanism.latch,
             grasp,
             compliant_grasp,
             dt: scene.sim.dt,
@@ -297,14 +341,14 @@ impl World {
     /// The engine's own joint velocities are not used: they come from the
     /// velocity solve before the loop-closure correction and differ from the
     /// motion that actually happened (by 10 % and more at a compliant grasp).
-    pub fn measure(&self) -> Measurement {
+    pub fn measure(&self) -> Measurement<N> {
         Measurement {
             q: self.joint_angles(),
             qd: self.joint_rates,
         }
     }
 
-    fn joint_angles(&self) -> JointVector {
+    fn joint_angles(&self) -> JointVector<N> {
         JointVector::from_fn(|i, _| {
             let (mb, link_id) = self.physics.multibody_joints.get(self.joints[i]).expect("arm joint");
             mb.link(link_id).expect("arm link").joint().coords()[3] as f64
@@ -345,15 +389,22 @@ impl World {
         } else {
             RVector::new(joint.impulses[0], joint.impulses[1], joint.impulses[2])
         };
-        let tool = self.physics.bodies[self.links[NJ]].position();
+        let tool = self.physics.bodies[self.links[N - 1]].position();
         let frame1 = tool.rotation * joint.data.local_frame1.rotation;
         let substep = self.dt / self.physics.integration_parameters.num_solver_iterations as f64;
         -from_rvector(frame1 * impulse) / substep
     }
 
-    /// World poses of the base and every link, as simulated.
-    pub fn link_poses(&self) -> [Isometry3<f64>; NJ + 1] {
-        self.links.map(|h| from_rpose(self.physics.bodies[h].position()))
+    /// World poses of the base, every link and the tool point (at `tcp_offset`
+    /// in the last link), as simulated.
+    pub fn link_poses(&self, tcp_offset: &Isometry3<f64>) -> LinkPoses<N> {
+        let pose = |h: RigidBodyHandle| from_rpose(self.physics.bodies[h].position());
+        let moving = self.links.map(pose);
+        LinkPoses {
+            base: pose(self.base),
+            moving,
+            tcp: moving[N - 1] * tcp_offset,
+        }
     }
 
     /// World pose of the mechanism's moving part (origin on the hinge or at the closed handle).
@@ -372,18 +423,19 @@ impl World {
     }
 
     /// Applies joint torques `tau` (and the latch force) for one period and steps the physics.
-    pub fn step(&mut self, tau: &JointVector) {
+    pub fn step(&mut self, tau: &JointVector<N>) {
         let bodies = &mut self.physics.bodies;
-        for &h in &self.links {
+        for &h in std::iter::once(&self.base).chain(&self.links) {
             bodies[h].reset_forces(false);
             bodies[h].reset_torques(false);
         }
         // A joint torque is an equal and opposite pair of body torques about the joint axis.
-        for i in 0..NJ {
-            let axis = *bodies[self.links[i + 1]].rotation() * self.joint_axes[i];
+        for i in 0..N {
+            let parent = if i == 0 { self.base } else { self.links[i - 1] };
+            let axis = *bodies[self.links[i]].rotation() * self.joint_axes[i];
             let torque = axis * tau[i] as f32;
-            bodies[self.links[i + 1]].add_torque(torque, false);
-            bodies[self.links[i]].add_torque(-torque, false);
+            bodies[self.links[i]].add_torque(torque, false);
+            bodies[parent].add_torque(-torque, false);
         }
         let m = self.mechanism;
         let body = &mut bodies[m.body];

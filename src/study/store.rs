@@ -308,8 +308,8 @@ impl SeriesWriter {
     }
 }
 
-impl Observer for SeriesWriter {
-    fn step(&mut self, s: &StepSample, _world: &World) -> std::io::Result<()> {
+impl<const N: usize> Observer<N> for SeriesWriter {
+    fn step(&mut self, s: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
         self.csv.serialize(SeriesRow {
             t: s.t,
             f_perp_est: s.f_perp_est,

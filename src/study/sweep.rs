@@ -12,10 +12,11 @@ use crate::commands::{EXIT_INTERRUPTED, EXIT_NOT_OPENED, EXIT_OPENED, interrupt_
 use crate::error::InputError;
 use crate::run::{Outcome, run};
 use crate::scene::{Override, Scene, apply_overrides, estimator_name, parse_toml, read_text};
-use crate::setup::Setup;
+use crate::setup::AnySetup;
 use crate::study::plan::{Axis, MAX_RUNS, Product, Shard, cell, describe_point};
 use crate::study::store::{FinishedRun, Manifest, RESULTS, Results, RunFacts, SeriesWriter, StagedDir, SweepDir};
 use crate::study::table::{Align, Table};
+use crate::with_setup;
 
 /// Options of `mechlab sweep`.
 #[derive(Clone, Debug, Default)]
@@ -34,7 +35,7 @@ pub struct SweepArgs {
 struct PlannedRun {
     run: usize,
     point: Vec<Override>,
-    setup: Setup,
+    setup: AnySetup,
 }
 
 /// A sweep checked in full: nothing about it can be invalid input any more.
@@ -171,10 +172,10 @@ fn plan(args: &SweepArgs) -> Result<Plan, InputError> {
 }
 
 /// The scene of one run, set up.
-fn set_up(path: &Path, table: &TomlTable, point: &[Override]) -> Result<Setup, InputError> {
+fn set_up(path: &Path, table: &TomlTable, point: &[Override]) -> Result<AnySetup, InputError> {
     let mut table = table.clone();
     apply_overrides(path, &mut table, point)?;
-    Setup::new(Scene::from_table(path, &table)?)
+    AnySetup::new(Scene::from_table(path, &table)?)
 }
 
 /// Simulates the plan's runs in the current thread pool, writing their series into
@@ -189,7 +190,7 @@ fn execute(plan: &Plan, dir: &Path, interrupt: &AtomicBool) -> std::io::Result<V
                 return Ok(None);
             }
             let mut series = SeriesWriter::create(dir, planned.run)?;
-            let summary = run(&planned.setup, &mut series, Some(interrupt))?;
+            let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
             bar.inc(1);
             Ok(Some(FinishedRun {
                 swept: planned.point.iter().map(|o| cell(&o.value)).collect(),
@@ -204,7 +205,7 @@ fn execute(plan: &Plan, dir: &Path, interrupt: &AtomicBool) -> std::io::Result<V
 
 /// The settings of a run the report groups by.
 fn facts(planned: &PlannedRun) -> RunFacts {
-    let scene = &planned.setup.scene;
+    let scene = planned.setup.scene();
     let k = &scene.robot.stiffness;
     let stiffness = if k.iter().all(|x| *x == k[0]) {
         k[0].to_string()

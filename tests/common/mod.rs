@@ -11,6 +11,7 @@ use mechlab::commands::prepare;
 use mechlab::record::{EVENTS, STEP};
 use mechlab::robot::{JointVector, RobotModel};
 use mechlab::scene::Override;
+use mechlab::setup::AnySetup;
 use mechlab::setup::Setup;
 use rerun::components::{Scalar, Text};
 use rerun::external::re_log_encoding::DecoderApp;
@@ -38,9 +39,57 @@ pub fn scene(name: &str) -> PathBuf {
 }
 
 /// A bundled scene with `--set`-style overrides, ready to run.
-pub fn setup(name: &str, sets: &[&str]) -> Setup {
+pub fn setup_any(name: &str, sets: &[&str]) -> AnySetup {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
     prepare(&scene(name), &overrides).unwrap()
+}
+
+/// A bundled scene of the 7-joint LWR with overrides, ready to run.
+pub fn setup(name: &str, sets: &[&str]) -> Setup<7> {
+    seven(setup_any(name, sets))
+}
+
+/// The set-up of a 7-joint arm.
+pub fn seven(setup: AnySetup) -> Setup<7> {
+    match setup {
+        AnySetup::Seven(s) => s,
+        other => panic!("expected a 7-joint arm, got {} joints", other.joint_count()),
+    }
+}
+
+/// The bundled LWR as a 6-joint arm: its redundant elbow joint `lwr_e1` fixed at zero.
+pub fn six_joint_urdf() -> String {
+    let text = mechlab::scene::BUNDLED_URDF.replace(
+        r#"<joint name="lwr_e1" type="revolute">"#,
+        r#"<joint name="lwr_e1" type="fixed">"#,
+    );
+    assert_ne!(text, mechlab::scene::BUNDLED_URDF, "the LWR has a joint lwr_e1");
+    text
+}
+
+/// A scene file for the 6-joint arm, written into `dir`: `drawer_vertical` with the
+/// robot's URDF, initial_q and per-joint keys for six joints; `extra` is appended.
+pub fn six_joint_scene(dir: &Path, extra: &str) -> PathBuf {
+    std::fs::write(dir.join("lwr6.urdf"), six_joint_urdf()).unwrap();
+    let scene = std::fs::read_to_string(scene("drawer_vertical.toml")).unwrap().replace(
+        "initial_q = [0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0]",
+        "urdf = \"lwr6.urdf\"\ninitial_q = [0.0, 0.6, -1.3, 0.0, 0.9, 0.0]",
+    );
+    let path = dir.join("drawer_vertical_6.toml");
+    std::fs::write(&path, format!("{scene}\n{extra}")).unwrap();
+    path
+}
+
+/// `drawer_vertical` on the 6-joint arm with overrides, ready to run.
+pub fn six_joint_setup(sets: &[&str]) -> Setup<6> {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = scratch(&format!("six-joint-{call}"));
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    match prepare(&six_joint_scene(&dir, ""), &overrides).unwrap() {
+        AnySetup::Six(s) => s,
+        other => panic!("expected 6 joints, got {}", other.joint_count()),
+    }
 }
 
 /// A fresh, empty folder for one test.
@@ -73,10 +122,17 @@ impl Lcg {
         nalgebra::SVector::from_fn(|_, _| self.symmetric())
     }
 
-    /// A configuration inside the joint limits, `margin` (a fraction of each range) away from them.
-    pub fn configuration(&mut self, model: &RobotModel, margin: f64) -> JointVector {
+    /// A configuration inside the joint limits, `margin` (a fraction of each range) away
+    /// from them; a continuous joint's angle is uniform in [-pi, pi).
+    pub fn configuration<const N: usize>(&mut self, model: &RobotModel<N>, margin: f64) -> JointVector<N> {
         let (lower, upper) = (model.lower_limits(), model.upper_limits());
-        JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (margin + (1.0 - 2.0 * margin) * self.uniform()))
+        JointVector::from_fn(|i, _| {
+            if model.is_limited(i) {
+                lower[i] + (upper[i] - lower[i]) * (margin + (1.0 - 2.0 * margin) * self.uniform())
+            } else {
+                std::f64::consts::PI * self.symmetric()
+            }
+        })
     }
 }
 
