@@ -81,10 +81,16 @@ pub struct LevelReport {
 }
 
 /// Accumulates the hierarchy of eq. 8, one priority level at a time.
+///
+/// The projector is kept as an orthonormal basis Z of the null space of the levels
+/// so far (N_i = Z Z^T): a level then needs only the SVD of Â_i Z, which has
+/// min(m, dim Z) rows, and the lower levels of a 7-joint arm have one or two.
 #[derive(Clone, Copy, Debug)]
 pub struct PrioritySolver<const N: usize> {
     velocity: JointVector<N>,
-    projector: JointMatrix<N>,
+    /// Columns 0..`dim` are Z; the others are zero.
+    basis: JointMatrix<N>,
+    dim: usize,
     settings: PinvSettings,
 }
 
@@ -93,7 +99,8 @@ impl<const N: usize> PrioritySolver<N> {
     pub fn new(settings: PinvSettings) -> Self {
         PrioritySolver {
             velocity: JointVector::zeros(),
-            projector: JointMatrix::identity(),
+            basis: JointMatrix::identity(),
+            dim: N,
             settings,
         }
     }
@@ -101,8 +108,9 @@ impl<const N: usize> PrioritySolver<N> {
     /// Adds a level below all levels added so far: `jacobian` is Â_i = S_i^T A_i
     /// (m x n) and `rate` the desired task rate S_i^T Lambda_i sigma~_i (m).
     ///
-    /// The SVD X = U Sigma V^T of X = Â_i N_i comes from one-sided Jacobi rotations
-    /// of its m rows (m <= n), several times cheaper than a general SVD at these sizes.
+    /// With X = Â_i Z = U Sigma W^T (one-sided Jacobi on the shorter side of X), the
+    /// level adds sum_k (Z w_k) g(sigma_k) u_k^T (r_i - Â_i qd_v), g the damped inverse
+    /// of [`PinvSettings`], and Z loses the directions w_k it used.
     pub fn push<const M: usize>(
         &mut self,
         jacobian: &SMatrix<f64, M, N>,
@@ -110,28 +118,76 @@ impl<const N: usize> PrioritySolver<N> {
     ) -> Result<LevelReport, NumericalFailure> {
         const { assert!(M <= N, "a task has at most n rows") };
         let scale = jacobian.norm();
-        let projected = jacobian * self.projector;
         let remaining = rate - jacobian * self.velocity;
         if !(scale.is_finite() && remaining.iter().all(|x| x.is_finite())) {
             return Err(NumericalFailure);
         }
-        let svd = row_svd(&projected).ok_or(NumericalFailure)?;
-        let u_t_e = svd.u_t * remaining;
+        // X in the coordinates of Z: columns beyond `dim` are zero.
+        let x = jacobian * self.basis;
+        // Used directions w_k (coordinates of Z), as columns.
+        let mut used = JointMatrix::<N>::zeros();
         let mut rank = 0;
-        for k in 0..M {
-            if let Some(inverse) = self.settings.inverse(svd.sigma[k], scale) {
-                let v = svd.v_t.row(k).transpose();
-                self.velocity += v * (inverse * u_t_e[k]);
-                self.projector -= v * v.transpose();
+        let mut take = |sigma: f64, u_dot_e: f64, w: SVector<f64, N>, solver: &mut Self| {
+            if let Some(inverse) = solver.settings.inverse(sigma, scale) {
+                solver.velocity += solver.basis * w * (inverse * u_dot_e);
+                used.set_column(rank, &w);
                 rank += 1;
             }
+        };
+        if M <= self.dim {
+            let svd = row_svd(&x).ok_or(NumericalFailure)?;
+            let u_t_e = svd.u_t * remaining;
+            for k in 0..M {
+                take(svd.sigma[k], u_t_e[k], svd.v_t.row(k).transpose(), self);
+            }
+        } else {
+            // X^T = W Sigma U^T: its rows beyond `dim` are zero and stay so.
+            let svd = row_svd(&x.transpose()).ok_or(NumericalFailure)?;
+            for k in 0..self.dim {
+                let u_dot_e = svd.v_t.row(k).transpose().dot(&remaining);
+                take(svd.sigma[k], u_dot_e, svd.u_t.row(k).transpose(), self);
+            }
         }
-        // Keep N exactly symmetric against round-off.
-        self.projector = (self.projector + self.projector.transpose()) * 0.5;
+        if rank > 0 {
+            self.remove_directions(&used, rank);
+        }
         Ok(LevelReport {
             rank,
             residual: (rate - jacobian * self.velocity).norm(),
         })
+    }
+
+    /// Z becomes Z C, C an orthonormal basis of the complement of the first `count`
+    /// columns of `used` (orthonormal, in Z's coordinates): pivoted Gram-Schmidt on
+    /// the columns of the complement's projector P = I - U U^T (each new c is
+    /// the largest column of P, normalised and orthogonalised once more).
+    fn remove_directions(&mut self, used: &JointMatrix<N>, count: usize) {
+        let dim = self.dim;
+        let mut projector = JointMatrix::<N>::from_fn(|r, c| if r < dim && r == c { 1.0 } else { 0.0 });
+        for k in 0..count {
+            let u = used.column(k);
+            projector -= u * u.transpose();
+        }
+        let mut complement = JointMatrix::<N>::zeros();
+        for found in 0..(dim - count) {
+            let (j, norm) = (0..dim)
+                .map(|j| (j, projector.column(j).norm()))
+                .fold((0, -1.0), |best, next| if next.1 > best.1 { next } else { best });
+            let mut c = projector.column(j) / norm;
+            for k in 0..count {
+                let u = used.column(k);
+                c -= u * u.dot(&c);
+            }
+            for k in 0..found {
+                let q = complement.column(k);
+                c -= q * q.dot(&c);
+            }
+            let c = c.normalize();
+            projector -= c * (c.transpose() * projector);
+            complement.set_column(found, &c);
+        }
+        self.basis = self.basis * complement;
+        self.dim = dim - count;
     }
 
     /// The virtual joint velocity qd_v of all levels added so far.
@@ -139,8 +195,13 @@ impl<const N: usize> PrioritySolver<N> {
         &self.velocity
     }
 
-    /// The projector N onto the null space of all levels added so far.
-    pub fn projector(&self) -> &JointMatrix<N> {
-        &self.projector
+    /// The projector N = Z Z^T onto the null space of all levels added so far.
+    pub fn projector(&self) -> JointMatrix<N> {
+        self.basis * self.basis.transpose()
+    }
+
+    /// The dimension of that null space (the rank of N).
+    pub fn null_space_dimension(&self) -> usize {
+        self.dim
     }
 }
