@@ -186,7 +186,7 @@ impl<const N: usize> PrioritySolver<N> {
             projector -= c * (c.transpose() * projector);
             complement.set_column(found, &c);
         }
-        self.basis = self.basis * complement;
+        self.basis *= complement;
         self.dim = dim - count;
     }
 
