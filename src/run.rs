@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::control::impedance::JointImpedance;
+use crate::control::limits::{Blocked, BlockedSettings, JointLimitSettings};
 use crate::control::strategy::{StrategyConfig, build_controller};
 use crate::control::task::transpose_pinv;
 use crate::control::{ControlError, Controller, Diagnostics};
@@ -166,6 +167,10 @@ pub const FORCE_WINDOW_S: f64 = 0.01;
 pub const SETTLE_TIME_S: f64 = 0.05;
 /// How long a torque may stay at its limit before the safety stop [s].
 pub const SATURATION_LIMIT_S: f64 = 0.25;
+/// Time without progress with a joint held at its limit that ends the run as blocked [s].
+pub const BLOCKED_HELD_TIME_S: f64 = 3.0;
+/// Rate at which q_v may approach a joint's bound of the joint-limit level [1/s].
+pub const JOINT_LIMIT_GAIN: f64 = 1.0;
 /// Joint rates beyond this multiple of the velocity limits count as divergence.
 pub const DIVERGENCE_RATE_FACTOR: f64 = 10.0;
 /// The mechanism counts as open within this of `stop.opening` [m or rad].
@@ -244,6 +249,15 @@ pub fn strategy_config<const N: usize>(setup: &Setup<N>) -> StrategyConfig<N> {
         estimator: c.estimator,
         initial_direction: c.direction,
         pinv: Default::default(),
+        joint_limits: JointLimitSettings {
+            margin: c.joint_limit_margin,
+            gain: JOINT_LIMIT_GAIN,
+        },
+        blocked: BlockedSettings {
+            travel: c.blocked_travel,
+            pull_rise: c.blocked_pull,
+            held_time: BLOCKED_HELD_TIME_S,
+        },
     }
 }
 
@@ -379,6 +393,9 @@ impl<'a, const N: usize> Run<'a, N> {
             Some(error @ ControlError::Numerical(_)) => {
                 return Some((Outcome::Diverged, Event::Diverged(format!("controller: {error}"))));
             }
+            Some(ControlError::Blocked(blocked)) => {
+                return Some((Outcome::Aborted, Event::Aborted(blocked_reason(&blocked, model))));
+            }
             Some(error) => return Some((Outcome::Aborted, Event::Aborted(format!("controller: {error}")))),
             None => {}
         }
@@ -471,6 +488,30 @@ impl<'a, const N: usize> Run<'a, N> {
             peak_force_measured: self.peak,
             wall_time_s: wall,
             q0: self.setup.q0.iter().copied().collect(),
+        }
+    }
+}
+
+/// The `abort_reason` of a blocked run: starts with `blocked:` and says why.
+pub fn blocked_reason<const N: usize>(blocked: &Blocked, model: &RobotModel<N>) -> String {
+    match *blocked {
+        Blocked::JointLimit {
+            joint,
+            upper,
+            pull,
+            seconds,
+        } => {
+            let j = &model.joints[joint];
+            let (which, limit) = if upper { ("upper", j.upper) } else { ("lower", j.lower) };
+            format!(
+                "blocked: joint {} ({}) is at its {which} limit ({limit:.3} rad, less the margin) under a pull of \
+                 {pull:.1} N along d; the tool last advanced along d {seconds:.2} s ago",
+                joint + 1,
+                j.name
+            )
+        }
+        Blocked::NoProgress { pull, seconds } => {
+            format!("blocked: the tool has not advanced along d for {seconds:.2} s while the pull rose to {pull:.1} N")
         }
     }
 }

@@ -22,8 +22,9 @@ fn a_six_joint_arm_has_no_null_space_below_exploration_and_orientation() {
     let (sample, _) = run.advance();
     let levels = &sample.diagnostics.levels[..sample.diagnostics.level_count];
     let ranks: Vec<usize> = levels.iter().map(|l| l.rank).collect();
-    // Wrench (3), twist about z_ee (1), swing (2) use all six joints; centering gets none.
-    assert_eq!(ranks, vec![3, 1, 2, 0]);
+    // No joint near a limit; wrench (3), twist about z_ee (1), swing (2) use all six
+    // joints; centering gets none.
+    assert_eq!(ranks, vec![0, 3, 1, 2, 0]);
 }
 
 #[test]

@@ -103,7 +103,7 @@ fn recording_holds_the_scene_the_plots_and_the_events() {
         expected.push(format!("/world/robot/{}", link.name));
         expected.extend((0..link.visuals.len()).map(|k| format!("/world/robot/{}/visual_{k}", link.name)));
     }
-    let levels = 4; // hierarchical with joint centring: force, twist, alignment, null space
+    let levels = 5; // hierarchical with joint centring: joint limits, force, twist, alignment, null space
     expected.extend((1..=levels).map(|l| format!("/plots/task_error/level_{l}")));
     for path in &expected {
         assert!(paths.contains(path), "{path} missing from {paths:?}");

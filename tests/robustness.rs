@@ -161,6 +161,8 @@ fn torques_held_at_their_limits_abort_the_run() {
     let sets = [
         "mechanism.mass=40",
         "stop.max_force=2000",
+        // Past the blocked detection, to the torque limits.
+        "controller.blocked_pull=2000",
         "controller.kappa=50",
         "sim.duration=30",
     ];

@@ -9,7 +9,9 @@ pub enum EstimatorKind {
     /// d stays the initial direction.
     Fixed,
     /// The tool's translational velocity, low-pass filtered with `time_constant`
-    /// [s] and normalised; held while the filtered speed is below `min_speed` [m/s].
+    /// [s] and normalised; held while the filtered speed is below `min_speed` [m/s]
+    /// or the filtered velocity points against the current estimate (the tool
+    /// pulled along d and moved back: that is not the mechanism opening).
     VelocityFilter { time_constant: f64, min_speed: f64 },
 }
 
@@ -41,7 +43,8 @@ impl TangentEstimator {
             let alpha = 1.0 - (-dt / time_constant).exp();
             self.filtered_velocity += (tool_velocity - self.filtered_velocity) * alpha;
             let speed = self.filtered_velocity.norm();
-            if speed >= min_speed && speed > 0.0 && speed.is_finite() {
+            let along = self.filtered_velocity.dot(&self.direction);
+            if speed >= min_speed && speed > 0.0 && speed.is_finite() && along > 0.0 {
                 self.direction = Unit::new_unchecked(self.filtered_velocity / speed);
             }
         }

@@ -8,6 +8,7 @@
 pub mod estimator;
 pub mod hierarchy;
 pub mod impedance;
+pub mod limits;
 pub mod strategy;
 pub mod svd;
 pub mod task;
@@ -16,8 +17,8 @@ use nalgebra::Vector3;
 
 use crate::robot::JointVector;
 
-/// The most priority levels a controller reports.
-pub const MAX_LEVELS: usize = 4;
+/// The most priority levels a controller reports (joint limits, wrench, twist, swing, null space).
+pub const MAX_LEVELS: usize = 5;
 
 /// What the robot measures at one control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,6 +71,9 @@ pub enum ControlError {
     /// The state or a solve turned non-finite: the run has diverged.
     #[error("{0}")]
     Numerical(#[from] hierarchy::NumericalFailure),
+    /// The pull rose without the tool following: the exploration stops.
+    #[error("blocked: {0:?}")]
+    Blocked(limits::Blocked),
 }
 
 /// A set-point generator for an indirect-force-controlled (joint-impedance) robot.

@@ -9,6 +9,7 @@ use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
+use super::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
 use crate::robot::{JointVector, RobotModel, Vector6, rotation_between};
@@ -65,6 +66,10 @@ pub struct StrategyConfig<const N: usize> {
     /// Initial (or fixed) estimate of the constraint tangent.
     pub initial_direction: Unit<Vector3<f64>>,
     pub pinv: PinvSettings,
+    /// The joint-limit level above the exploration (hierarchical strategy).
+    pub joint_limits: JointLimitSettings,
+    /// When the exploration counts as blocked (both strategies).
+    pub blocked: BlockedSettings,
 }
 
 /// Builds the controller a strategy names, starting at the configuration `q0`.
@@ -107,6 +112,11 @@ pub struct ConstrainedManipulation<const N: usize> {
     initial_rotation: UnitQuaternion<f64>,
     /// Goal of joint centering: mid-range, or the start angle of a continuous joint.
     centre: JointVector<N>,
+    progress: ProgressWatch,
+    /// Time since the start [s].
+    t: f64,
+    /// The first joint the last tick held at a limit.
+    held: Option<(usize, bool)>,
     diagnostics: Diagnostics,
 }
 
@@ -123,14 +133,37 @@ impl<const N: usize> ConstrainedManipulation<N> {
                 }
             }),
             diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
+            progress: ProgressWatch::new(config.blocked),
+            t: 0.0,
+            held: None,
             initial_rotation,
             config,
             model,
         }
     }
 
-    /// Section III.B-D: the levels of eq. 8 and the resulting qd_v.
-    fn hierarchical_rate(&mut self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Result<JointVector<N>, ControlError> {
+    /// Joint limits (top priority, an active set, see [`super::limits`]) above the
+    /// levels of section III.B-D; the resulting qd_v.
+    fn limited_rate(&mut self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Result<JointVector<N>, ControlError> {
+        let mut limits = JointLimitLevel::inactive();
+        let mut rate = self.hierarchical_rate(ctx, d, &limits)?;
+        for _ in 0..N {
+            if !limits.activate_violations(&self.model, &self.config.joint_limits, &ctx.q_v, &ctx.q, &rate) {
+                break;
+            }
+            rate = self.hierarchical_rate(ctx, d, &limits)?;
+        }
+        self.held = limits.first();
+        Ok(rate)
+    }
+
+    /// Section III.B-D below the joint-limit level `limits`: the levels of eq. 8 and the resulting qd_v.
+    fn hierarchical_rate(
+        &mut self,
+        ctx: &TaskContext<N>,
+        d: &Vector3<f64>,
+        limits: &JointLimitLevel<N>,
+    ) -> Result<JointVector<N>, ControlError> {
         let cfg = &self.config;
         let mut stack = Stack {
             solver: PrioritySolver::new(cfg.pinv),
@@ -138,6 +171,13 @@ impl<const N: usize> ConstrainedManipulation<N> {
             count: 0,
             ctx,
         };
+        let intrusion = limits.intrusion(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q);
+        if limits.any() {
+            let (jacobian, rate) = limits.level();
+            stack.push_level(&jacobian, &rate, intrusion)?;
+        } else {
+            stack.skip_level();
+        }
 
         // Task 1 (eq. 12): wrench on the translational subspace,
         // sigma_1d = d d^T f + Delta T kappa d, with Lambda_1 = 1 / Delta T so that one
@@ -259,10 +299,25 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
+        let pull = ctx.force().dot(&d);
+        if let Some(blocked) = self
+            .progress
+            .update(self.t, &ctx.tcp.translation.vector, &d, pull, self.held)
+        {
+            return Err(ControlError::Blocked(blocked));
+        }
+        if let Some(joint) = limit_reached(&self.model, &self.config.joint_limits, &measured.q) {
+            return Err(ControlError::Blocked(self.progress.blocked_now(
+                self.t,
+                Some(joint),
+                pull,
+            )));
+        }
+        self.t += self.config.dt;
         match self.config.kind {
             StrategyKind::Conflicting => self.conflicting_update(&ctx, &d, q_v)?,
             _ => {
-                let rate = self.hierarchical_rate(&ctx, &d)?;
+                let rate = self.limited_rate(&ctx, &d)?;
                 *q_v += rate * self.config.dt;
             }
         }
@@ -293,13 +348,29 @@ impl<const N: usize> Stack<'_, N> {
     /// Adds `task` below the levels pushed so far.
     fn push<const D: usize, const M: usize>(&mut self, task: Task<N, D, M>) -> Result<(), ControlError> {
         let level = task.level(self.ctx);
-        let report = self.solver.push(&level.jacobian, &level.rate)?;
+        self.push_level(&level.jacobian, &level.rate, level.error.norm())
+    }
+
+    /// Adds a level Â, rate, with task error `error`, below the levels pushed so far.
+    fn push_level<const M: usize>(
+        &mut self,
+        jacobian: &SMatrix<f64, M, N>,
+        rate: &nalgebra::SVector<f64, M>,
+        error: f64,
+    ) -> Result<(), ControlError> {
+        let report = self.solver.push(jacobian, rate)?;
         self.diagnostics.levels[self.count] = LevelDiagnostics {
-            error: level.error.norm(),
+            error,
             rank: report.rank,
             residual: report.residual,
         };
         self.count += 1;
         Ok(())
+    }
+
+    /// Reports a level that asks for nothing this tick (rank 0).
+    fn skip_level(&mut self) {
+        self.diagnostics.levels[self.count] = LevelDiagnostics::default();
+        self.count += 1;
     }
 }

@@ -166,6 +166,12 @@ pub struct ControllerSettings {
     pub orientation_gain: f64,
     pub nullspace: NullspaceMode,
     pub nullspace_gain: f64,
+    /// Distance q_v keeps from each joint limit [rad].
+    pub joint_limit_margin: f64,
+    /// Advance of the tool along d that counts as progress [m].
+    pub blocked_travel: f64,
+    /// Growth of the pull along d without progress that ends the run as blocked [N].
+    pub blocked_pull: f64,
     pub estimator: EstimatorKind,
     /// Fixed d, or the first estimate.
     pub direction: Unit<Vector3<f64>>,
@@ -344,6 +350,9 @@ impl Scene {
                     "orientation_gain",
                     "nullspace",
                     "nullspace_gain",
+                    "joint_limit_margin",
+                    "blocked_travel",
+                    "blocked_pull",
                     "estimator",
                 ],
             )?,
@@ -636,6 +645,15 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
         )?
         .unwrap_or(NullspaceMode::JointCentering);
     let nullspace_gain = s.positive("nullspace_gain")?.unwrap_or(0.5);
+    let joint_limit_margin = s.non_negative("joint_limit_margin")?.unwrap_or(0.1);
+    if joint_limit_margin > 0.5 {
+        return Err(s.error(
+            "joint_limit_margin",
+            format!("{joint_limit_margin} rad is more than 0.5 rad"),
+        ));
+    }
+    let blocked_travel = s.positive("blocked_travel")?.unwrap_or(0.002);
+    let blocked_pull = s.positive("blocked_pull")?.unwrap_or(25.0);
     let e = s.section("estimator", &["kind", "direction", "time_constant", "min_speed"])?;
     let (estimator, direction) = match e {
         None => (EstimatorKind::Fixed, mechanism.tangent_at(0.0)),
@@ -664,6 +682,9 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
         orientation_gain,
         nullspace,
         nullspace_gain,
+        joint_limit_margin,
+        blocked_travel,
+        blocked_pull,
         estimator,
         direction,
     })
