@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Translation3};
 
 use crate::error::InputError;
 use crate::robot::{
-    IkOptions, JointVector, RobotModel, ToolTarget, UrdfKey, UrdfProblem, load_robot, robot_from_urdf,
+    IkOptions, JointVector, PackagePath, RobotModel, ToolTarget, UrdfKey, UrdfProblem, load_robot, robot_from_urdf,
     rotation_from_rpy, solve_tool_target,
 };
 use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
@@ -32,7 +32,12 @@ impl Setup {
                 let urdf = urdf_rs::read_from_string(BUNDLED_URDF).expect("the bundled URDF parses");
                 robot_from_urdf(&urdf, &settings.tcp_link, base)
             }
-            UrdfSource::File(path) => load_robot(path, &settings.tcp_link, base),
+            UrdfSource::File(path) => load_robot(
+                path,
+                &settings.tcp_link,
+                base,
+                &PackagePath::from_environment(&settings.package_path),
+            ),
         }
         .map_err(|UrdfProblem { key, reason }| {
             let key = match key {

@@ -28,6 +28,7 @@ use crate::run::{Event, Observer, StepSample, Summary};
 use crate::scene::strategy_name;
 use crate::setup::Setup;
 use crate::sim::World;
+use crate::sim::shapes::ArmShapes;
 use plots::PlotBuffer;
 use scene::{Frame, FrameBuffer, HandlePath};
 
@@ -245,7 +246,8 @@ fn blueprint() -> Blueprint {
 impl Observer for Recorder {
     fn start(&mut self, setup: &Setup, world: &World) -> std::io::Result<()> {
         let stream = open(&self.stream)?;
-        scene::log_static(stream, &setup.robot, &setup.scene.mechanism, world).map_err(io_error)?;
+        let collision = ArmShapes::new(&setup.robot).map_err(io_error)?;
+        scene::log_static(stream, &setup.robot, &collision, &setup.scene.mechanism, world).map_err(io_error)?;
         self.handle_path.extend(world.mechanism_state().handle);
         self.pending = Some((0, Frame::capture(world, &self.robot, None)));
         self.record_pending_frame()

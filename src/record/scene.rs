@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rerun::components::FillMode;
 use rerun::{
-    Arrows3D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, EntityPath, LineStrips3D, Quaternion,
+    Arrows3D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, EntityPath, LineStrips3D, Mesh3D, Quaternion,
     RecordingStream, RecordingStreamResult, Transform3D, ViewCoordinates,
 };
 
@@ -14,6 +14,7 @@ use crate::robot::{Geometry, NJ, RobotModel, Shape};
 use crate::run::StepSample;
 use crate::scene::{Mechanism, MechanismKind};
 use crate::sim::World;
+use crate::sim::shapes::{ArmShapes, PlacedShape, surface};
 
 /// Arrow length per newton of force [m/N].
 const FORCE_SCALE: f64 = 0.02;
@@ -27,6 +28,9 @@ const DIRECTION_ARROW_RADIUS: f32 = 0.0025;
 const PATH_RADIUS: f32 = 0.0015;
 const LINE_RADIUS: f32 = 0.003;
 const DEFAULT_LINK_COLOR: Color = rgb(140, 140, 150);
+/// The collision view: the edges of each collision shape's triangles.
+const COLLISION_COLOR: Color = rgb(0, 200, 220);
+const COLLISION_LINE_RADIUS: f32 = 0.0006;
 const D_COLOR: Color = rgb(50, 205, 50);
 const TANGENT_COLOR: Color = rgb(255, 215, 0);
 const PATH_COLOR: Color = rgb(220, 80, 220);
@@ -116,23 +120,25 @@ impl OrientedBox {
     }
 }
 
-/// Logs the static parts of the scene: coordinates, link shapes, mechanism, arrow styles.
-/// `world` is the world at the start (mechanism closed).
+/// Logs the static parts of the scene: coordinates, link shapes (visual, and the
+/// collision view from `collision`), mechanism, arrow styles. `world` is the world
+/// at the start (mechanism closed).
 pub fn log_static(
     stream: &RecordingStream,
     robot: &RobotModel,
+    collision: &ArmShapes,
     mechanism: &Mechanism,
     world: &World,
 ) -> RecordingStreamResult<()> {
     stream.log_static(WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    for link in &robot.links {
+    for (link, collision) in robot.links.iter().zip(&collision.links) {
         let link_path = link_path(&link.name);
+        let child = |name: String| link_path.join(&EntityPath::from(name.as_str()));
         for (k, shape) in link.visuals.iter().enumerate() {
-            log_shape(
-                stream,
-                &link_path.join(&EntityPath::from(format!("visual_{k}").as_str())),
-                shape,
-            )?;
+            log_shape(stream, &child(format!("visual_{k}")), shape)?;
+        }
+        for (k, shape) in collision.iter().enumerate() {
+            log_collision(stream, &child(format!("collision_{k}")), shape)?;
         }
     }
     stream.log_static(link_path(&robot.links[0].name), &transform(&world.link_poses()[0]))?;
@@ -158,10 +164,7 @@ fn link_path(name: &str) -> EntityPath {
 /// One visual shape, placed by a static transform in its link's frame.
 fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> RecordingStreamResult<()> {
     stream.log_static(path.clone(), &transform(&shape.origin))?;
-    let color = shape.color.map_or(DEFAULT_LINK_COLOR, |[r, g, b, a]| {
-        let byte = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
-        Color::from_unmultiplied_rgba(byte(r), byte(g), byte(b), byte(a))
-    });
+    let color = shape.color.map_or(DEFAULT_LINK_COLOR, rgba);
     let solid = FillMode::Solid;
     match shape.geometry {
         Geometry::Box { size } => stream.log_static(
@@ -190,7 +193,60 @@ fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> Reco
                 .with_colors([color])
                 .with_fill_mode(solid),
         ),
+        // The mesh file's own colour, else the URDF material's.
+        Geometry::Mesh {
+            ref vertices,
+            ref triangles,
+            color: own,
+            ..
+        } => stream.log_static(
+            path.clone(),
+            &Mesh3D::new(vertices.iter().copied())
+                .with_triangle_indices(triangles.iter().copied())
+                .with_vertex_normals(vertex_normals(vertices, triangles))
+                .with_albedo_factor(own.map_or(color, rgba).0),
+        ),
     }
+}
+
+fn rgba([r, g, b, a]: [f32; 4]) -> Color {
+    let byte = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+    Color::from_unmultiplied_rgba(byte(r), byte(g), byte(b), byte(a))
+}
+
+/// Smooth normals: at each vertex the area-weighted mean of its triangles' normals.
+fn vertex_normals(vertices: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f32; 3]> {
+    let point = |i: u32| Vector3::from(vertices[i as usize]);
+    let mut normals = vec![Vector3::<f32>::zeros(); vertices.len()];
+    for &[a, b, c] in triangles {
+        let area_normal = (point(b) - point(a)).cross(&(point(c) - point(a)));
+        for i in [a, b, c] {
+            normals[i as usize] += area_normal;
+        }
+    }
+    normals
+        .iter()
+        .map(|n| n.try_normalize(1e-20).unwrap_or_else(Vector3::z).into())
+        .collect()
+}
+
+/// One collision shape as the edges of its triangles, in its link's frame.
+fn log_collision(stream: &RecordingStream, path: &EntityPath, shape: &PlacedShape) -> RecordingStreamResult<()> {
+    let (vertices, triangles) = surface(shape);
+    let mut edges: Vec<[u32; 2]> = triangles
+        .iter()
+        .flat_map(|&[a, b, c]| [[a, b], [b, c], [c, a]])
+        .map(|[a, b]| [a.min(b), a.max(b)])
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    stream.log_static(path.clone(), &transform(&shape.pose))?;
+    stream.log_static(
+        path.clone(),
+        &LineStrips3D::new(edges.iter().map(|e| e.map(|i| vertices[i as usize])))
+            .with_colors([COLLISION_COLOR])
+            .with_radii([COLLISION_LINE_RADIUS]),
+    )
 }
 
 /// The mechanism: its moving part and handle in the moving body's frame, the cabinet

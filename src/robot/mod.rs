@@ -1,10 +1,14 @@
-//! The arm: its immutable model (from URDF), kinematics, dynamics terms and
-//! inverse kinematics. nalgebra only.
+//! The arm: its immutable model (from URDF, with its mesh files), kinematics,
+//! dynamics terms and inverse kinematics. nalgebra only (and mesh-loader, a parser).
 
 mod ik;
+mod mesh;
 mod model;
+mod package;
 mod urdf;
 
 pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_target};
+pub use mesh::{MAX_MESH_BYTES, MeshPart, load_mesh, mesh_files};
 pub use model::*;
-pub use urdf::{UrdfKey, UrdfProblem, load_robot, robot_from_urdf, rotation_from_rpy};
+pub use package::{PackagePath, Unresolved, resolve};
+pub use urdf::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf, rotation_from_rpy};

@@ -47,13 +47,22 @@ pub struct Shape {
     pub color: Option<[f32; 4]>,
 }
 
-/// The primitive geometries mechlab understands.
+/// The geometries mechlab understands.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Geometry {
     Box { size: Vector3<f64> },
     Cylinder { radius: f64, length: f64 },
     Capsule { radius: f64, length: f64 },
     Sphere { radius: f64 },
+    /// Triangles read from a mesh file: vertices in the shape's frame (which
+    /// [`Shape::origin`] places in the link frame), the URDF's `scale` applied,
+    /// and the file's own colour for them if it has one.
+    Mesh {
+        file: std::path::PathBuf,
+        vertices: Vec<[f32; 3]>,
+        triangles: Vec<[u32; 3]>,
+        color: Option<[f32; 4]>,
+    },
 }
 
 /// A rigid link: mass properties and shapes.
@@ -72,6 +81,7 @@ pub struct Joint {
     pub name: String,
     pub origin: Isometry3<f64>,
     pub axis: Unit<Vector3<f64>>,
+    /// Position limits [rad]; a continuous joint (no limits) has lower = -inf and upper = +inf.
     pub lower: f64,
     pub upper: f64,
     /// Velocity limit [rad/s].
@@ -133,9 +143,17 @@ impl RobotModel {
         JointVector::from_fn(|i, _| self.joints[i].upper)
     }
 
-    /// Middle of each joint's range: the configuration farthest from the limits.
+    /// Middle of each joint's range: the configuration farthest from the limits
+    /// (0 for a continuous joint, which has none).
     pub fn mid_range(&self) -> JointVector {
-        (self.lower_limits() + self.upper_limits()) * 0.5
+        JointVector::from_fn(|i, _| {
+            let (lower, upper) = (self.joints[i].lower, self.joints[i].upper);
+            if lower.is_finite() && upper.is_finite() {
+                (lower + upper) * 0.5
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Effort limits [N m].

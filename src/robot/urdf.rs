@@ -2,14 +2,18 @@
 //!
 //! The serial chain runs from the root link to the tool-point link. Links joined
 //! by fixed joints are merged into one rigid link (mass properties combined), so
-//! the model has exactly the revolute joints of the chain.
+//! the model has exactly the revolute and continuous joints of the chain. Side
+//! branches (fingers) are locked and merged into the body they hang from. Mesh
+//! files are found by [`super::package`] and read by [`super::mesh`].
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
+use super::mesh::{MeshPart, load_mesh};
 use super::model::{Geometry, Inertial, Joint, Link, NJ, RobotModel, Shape};
+use super::package::{PackagePath, resolve};
 
 /// Which scene key a URDF problem belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,162 +54,388 @@ fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
-/// Reads `path` and extracts the chain from its root to `tcp_link`, placed at `base` in the world.
-pub fn load_robot(path: &Path, tcp_link: &str, base: Isometry3<f64>) -> Result<RobotModel, UrdfProblem> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
+/// The largest URDF file mechlab reads [bytes] (16 MiB).
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+
+/// Where the mesh files of a URDF are looked for.
+struct MeshSource<'a> {
+    /// The URDF file (relative paths and the folders above it).
+    urdf: &'a Path,
+    packages: &'a PackagePath,
+}
+
+/// Reads `path` and extracts the chain from its root to `tcp_link`, placed at
+/// `base` in the world; `package://` meshes are looked for in `packages`, then
+/// in the folders above `path`.
+pub fn load_robot(
+    path: &Path,
+    tcp_link: &str,
+    base: Isometry3<f64>,
+    packages: &PackagePath,
+) -> Result<RobotModel, UrdfProblem> {
+    let cannot_read = |e: std::io::Error| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display()));
+    let size = std::fs::metadata(path).map_err(cannot_read)?.len();
+    if size > MAX_URDF_BYTES {
+        return Err(problem(
+            UrdfKey::File,
+            format!(
+                "{} is {:.1} MiB; mechlab reads URDF files of at most {} MiB",
+                path.display(),
+                size as f64 / f64::from(1 << 20),
+                MAX_URDF_BYTES >> 20
+            ),
+        ));
+    }
+    let text = std::fs::read_to_string(path).map_err(cannot_read)?;
     let urdf = urdf_rs::read_from_string(&text)
         .map_err(|e| problem(UrdfKey::File, format!("{} is not valid URDF: {e}", path.display())))?;
-    robot_from_urdf(&urdf, tcp_link, base).map_err(|p| UrdfProblem {
+    let meshes = MeshSource { urdf: path, packages };
+    build(&urdf, tcp_link, base, Some(&meshes)).map_err(|p| UrdfProblem {
         key: p.key,
         reason: format!("{}: {}", path.display(), p.reason),
     })
 }
 
-/// Extracts the serial chain from an already parsed URDF.
+/// Extracts the serial chain from an already parsed URDF (which may not use meshes:
+/// without a file there is nowhere to look for them).
 pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f64>) -> Result<RobotModel, UrdfProblem> {
-    let links: HashMap<&str, &urdf_rs::Link> = urdf.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    if !links.contains_key(tcp_link) {
+    build(urdf, tcp_link, base, None)
+}
+
+fn build(
+    urdf: &urdf_rs::Robot,
+    tcp_link: &str,
+    base: Isometry3<f64>,
+    meshes: Option<&MeshSource>,
+) -> Result<RobotModel, UrdfProblem> {
+    let tree = Tree::new(urdf)?;
+    if !tree.links.contains_key(tcp_link) {
         return Err(problem(
             UrdfKey::TcpLink,
             format!("no link named '{tcp_link}' in the URDF"),
         ));
     }
-    let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
-    for joint in &urdf.joints {
-        for name in [&joint.parent.link, &joint.child.link] {
-            if !links.contains_key(name.as_str()) {
+    let (root, chain) = tree.chain_to(tcp_link)?;
+    check_chain(&chain, root, tcp_link)?;
+    let (mut placement, joints) = place_chain(root, &chain)?;
+    place_branches(&tree, &chain, &mut placement)?;
+    let bodies = bodies(urdf, &placement, root, &chain, meshes)?;
+    Ok(RobotModel {
+        name: urdf.name.clone(),
+        base,
+        links: bodies.try_into().expect("NJ + 1 bodies"),
+        joints: joints.try_into().expect("NJ joints"),
+        tcp_link: tcp_link.to_string(),
+        tcp_offset: placement.frame_of[tcp_link],
+    })
+}
+
+/// The URDF's links and joints by name, and the joint above each link.
+struct Tree<'a> {
+    urdf: &'a urdf_rs::Robot,
+    links: HashMap<&'a str, &'a urdf_rs::Link>,
+    joints: HashMap<&'a str, &'a urdf_rs::Joint>,
+    parent_joint: HashMap<&'a str, &'a urdf_rs::Joint>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(urdf: &'a urdf_rs::Robot) -> Result<Tree<'a>, UrdfProblem> {
+        let mut links = HashMap::new();
+        for link in &urdf.links {
+            if links.insert(link.name.as_str(), link).is_some() {
+                return Err(problem(UrdfKey::File, format!("two links are named '{}'", link.name)));
+            }
+        }
+        let mut joints = HashMap::new();
+        let mut parent_joint = HashMap::new();
+        for joint in &urdf.joints {
+            if joints.insert(joint.name.as_str(), joint).is_some() {
+                return Err(problem(UrdfKey::File, format!("two joints are named '{}'", joint.name)));
+            }
+            for name in [&joint.parent.link, &joint.child.link] {
+                if !links.contains_key(name.as_str()) {
+                    return Err(problem(
+                        UrdfKey::File,
+                        format!("joint '{}' names link '{name}', which does not exist", joint.name),
+                    ));
+                }
+            }
+            if parent_joint.insert(joint.child.link.as_str(), joint).is_some() {
                 return Err(problem(
                     UrdfKey::File,
-                    format!("joint '{}' names link '{name}', which does not exist", joint.name),
+                    format!("link '{}' is the child of more than one joint", joint.child.link),
                 ));
             }
         }
-        if parent_joint.insert(joint.child.link.as_str(), joint).is_some() {
-            return Err(problem(
-                UrdfKey::File,
-                format!("link '{}' is the child of more than one joint", joint.child.link),
-            ));
-        }
+        Ok(Tree {
+            urdf,
+            links,
+            joints,
+            parent_joint,
+        })
     }
 
-    // Walk up from the tool point to the root.
-    let mut chain: Vec<&urdf_rs::Joint> = Vec::new();
-    let mut name = tcp_link;
-    while let Some(joint) = parent_joint.get(name) {
-        if chain.len() > urdf.joints.len() {
-            return Err(problem(UrdfKey::File, "the joints form a cycle"));
+    /// The root link and the joints from it down to `tcp_link`, in order.
+    fn chain_to(&self, tcp_link: &'a str) -> Result<(&'a str, Vec<&'a urdf_rs::Joint>), UrdfProblem> {
+        let mut chain = Vec::new();
+        let mut name = tcp_link;
+        while let Some(joint) = self.parent_joint.get(name) {
+            if chain.len() > self.joints.len() {
+                return Err(problem(UrdfKey::File, "the joints form a cycle"));
+            }
+            chain.push(*joint);
+            name = joint.parent.link.as_str();
         }
-        chain.push(joint);
-        name = joint.parent.link.as_str();
+        chain.reverse();
+        Ok((name, chain))
     }
-    chain.reverse();
-    let root = name;
+}
 
-    let movable: Vec<&&urdf_rs::Joint> = chain
+fn is_movable(joint: &urdf_rs::Joint) -> bool {
+    joint.joint_type != urdf_rs::JointType::Fixed
+}
+
+/// The chain may hold revolute, continuous and fixed joints, and exactly as
+/// many movable ones as the model has.
+fn check_chain(chain: &[&urdf_rs::Joint], root: &str, tcp_link: &str) -> Result<(), UrdfProblem> {
+    use urdf_rs::JointType::{Continuous, Fixed, Revolute};
+    if let Some(j) = chain
         .iter()
-        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
-        .collect();
-    if let Some(j) = movable.iter().find(|j| j.joint_type != urdf_rs::JointType::Revolute) {
+        .find(|j| !matches!(j.joint_type, Revolute | Continuous | Fixed))
+    {
         return Err(problem(
             UrdfKey::File,
             format!(
-                "joint '{}' is {:?}; the chain to the tool point may hold only revolute (with limits) and fixed joints",
+                "joint '{}' is {:?}; the chain to the tool point may hold only revolute, continuous and fixed joints",
                 j.name, j.joint_type
             ),
         ));
     }
-    if movable.len() != NJ {
+    if let Some(j) = chain.iter().find(|j| is_movable(j) && j.mimic.is_some()) {
         return Err(problem(
-            UrdfKey::TcpLink,
+            UrdfKey::File,
             format!(
-                "the chain from '{root}' to '{tcp_link}' has {} revolute joints; mechlab needs {NJ}",
-                movable.len()
+                "joint '{}' on the chain to the tool point has a <mimic>; the arm's joints must move independently",
+                j.name
             ),
         ));
     }
+    let movable = chain.iter().filter(|j| is_movable(j)).count();
+    if movable != NJ {
+        return Err(problem(
+            UrdfKey::TcpLink,
+            format!(
+                "the chain from '{root}' to '{tcp_link}' has {movable} revolute or continuous joints; mechlab needs 6 or 7"
+            ),
+        ));
+    }
+    Ok(())
+}
 
-    // Group the URDF links into NJ + 1 rigid bodies. `frame_of[name]` is the
-    // pose of a URDF link's frame in the frame of the rigid body it belongs to.
-    let mut body_of: HashMap<&str, usize> = HashMap::new();
-    let mut frame_of: HashMap<&str, Isometry3<f64>> = HashMap::new();
-    body_of.insert(root, 0);
-    frame_of.insert(root, Isometry3::identity());
+/// Which rigid body each URDF link belongs to (0 = base, i + 1 = moved by
+/// joint i) and the pose of the link's frame in that body's frame.
+struct Placement<'a> {
+    body_of: HashMap<&'a str, usize>,
+    frame_of: HashMap<&'a str, Isometry3<f64>>,
+}
+
+impl<'a> Placement<'a> {
+    fn insert(&mut self, link: &'a str, body: usize, frame: Isometry3<f64>) {
+        self.body_of.insert(link, body);
+        self.frame_of.insert(link, frame);
+    }
+}
+
+/// Groups the chain's links into rigid bodies (links joined by fixed joints
+/// are one body) and builds the model's joints.
+fn place_chain<'a>(root: &'a str, chain: &[&'a urdf_rs::Joint]) -> Result<(Placement<'a>, Vec<Joint>), UrdfProblem> {
+    let mut placement = Placement {
+        body_of: HashMap::new(),
+        frame_of: HashMap::new(),
+    };
+    placement.insert(root, 0, Isometry3::identity());
     let mut joints: Vec<Joint> = Vec::with_capacity(NJ);
     let mut body = 0;
-    for joint in &chain {
-        let parent = joint.parent.link.as_str();
+    for joint in chain {
         let child = joint.child.link.as_str();
-        let in_body = frame_of[parent] * pose(&joint.origin);
-        if joint.joint_type == urdf_rs::JointType::Fixed {
-            body_of.insert(child, body);
-            frame_of.insert(child, in_body);
-        } else {
-            joints.push(revolute_joint(joint, in_body)?);
+        let in_body = placement.frame_of[joint.parent.link.as_str()] * pose(&joint.origin);
+        if is_movable(joint) {
+            joints.push(chain_joint(joint, in_body)?);
             body += 1;
-            body_of.insert(child, body);
-            frame_of.insert(child, Isometry3::identity());
+            placement.insert(child, body, Isometry3::identity());
+        } else {
+            placement.insert(child, body, in_body);
         }
     }
-    let tcp_offset = frame_of[tcp_link];
+    Ok((placement, joints))
+}
 
-    // Side branches: rigidly attached links join their parent's body; moving ones are refused.
-    let mut pending: Vec<&urdf_rs::Joint> = urdf
+/// Side branches join the body they hang from: fixed ones as they are, movable
+/// ones locked (see [`locked_position`]). Links of a tree that never reaches
+/// the chain are left out.
+fn place_branches<'a>(
+    tree: &Tree<'a>,
+    chain: &[&'a urdf_rs::Joint],
+    placement: &mut Placement<'a>,
+) -> Result<(), UrdfProblem> {
+    let mut pending: Vec<&urdf_rs::Joint> = tree
+        .urdf
         .joints
         .iter()
-        .filter(|j| !body_of.contains_key(j.child.link.as_str()))
+        .filter(|j| !placement.body_of.contains_key(j.child.link.as_str()))
         .collect();
-    while !pending.is_empty() {
+    loop {
         let before = pending.len();
         let mut rest = Vec::new();
         for joint in pending {
             let parent = joint.parent.link.as_str();
-            match body_of.get(parent).copied() {
-                Some(b) => {
-                    if joint.joint_type != urdf_rs::JointType::Fixed {
-                        return Err(problem(
-                            UrdfKey::File,
-                            format!(
-                                "joint '{}' moves link '{}' off the chain to '{tcp_link}'; only fixed side branches are supported",
-                                joint.name, joint.child.link
-                            ),
-                        ));
+            match placement.body_of.get(parent).copied() {
+                Some(body) => {
+                    let mut frame = placement.frame_of[parent] * pose(&joint.origin);
+                    if is_movable(joint) {
+                        frame *= locked_motion(joint, tree, chain)?;
                     }
-                    let frame = frame_of[parent] * pose(&joint.origin);
-                    body_of.insert(joint.child.link.as_str(), b);
-                    frame_of.insert(joint.child.link.as_str(), frame);
+                    placement.insert(joint.child.link.as_str(), body, frame);
                 }
                 None => rest.push(joint),
             }
         }
-        if rest.len() == before {
-            // Links of another tree that never reaches the chain.
-            break;
+        if rest.is_empty() || rest.len() == before {
+            return Ok(());
         }
         pending = rest;
     }
+}
 
-    let mut bodies: Vec<Link> = (0..=NJ)
-        .map(|_| Link {
-            name: String::new(),
+/// The motion of a locked side-branch joint at its [`locked_position`].
+fn locked_motion(
+    joint: &urdf_rs::Joint,
+    tree: &Tree,
+    chain: &[&urdf_rs::Joint],
+) -> Result<Isometry3<f64>, UrdfProblem> {
+    let position = locked_position(joint, tree, chain)?;
+    let axis = Vector3::from(*joint.axis.xyz);
+    if !all_finite(axis.as_slice()) || axis.norm() < 1e-9 {
+        return Err(problem(
+            UrdfKey::File,
+            format!("joint '{}': axis {:?} is not a direction", joint.name, *joint.axis.xyz),
+        ));
+    }
+    let axis = Unit::new_normalize(axis);
+    Ok(match joint.joint_type {
+        urdf_rs::JointType::Prismatic => Isometry3::from_parts(
+            Translation3::from(axis.into_inner() * position),
+            UnitQuaternion::identity(),
+        ),
+        _ => Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&axis, position),
+        ),
+    })
+}
+
+/// Whether `position` lies within the joint's limits (a continuous joint has none).
+fn within_limits(joint: &urdf_rs::Joint, position: f64) -> bool {
+    let tolerance = 1e-12;
+    joint.joint_type == urdf_rs::JointType::Continuous
+        || (joint.limit.lower - tolerance..=joint.limit.upper + tolerance).contains(&position)
+}
+
+/// Where a movable side branch (a finger) is locked: at its zero, or, with a
+/// `<mimic>` of another locked joint, at the position the mimic gives when
+/// that joint's leader sits at its zero. A branch that cannot be locked so is an
+/// error naming the joint.
+fn locked_position(joint: &urdf_rs::Joint, tree: &Tree, chain: &[&urdf_rs::Joint]) -> Result<f64, UrdfProblem> {
+    use urdf_rs::JointType::{Continuous, Prismatic, Revolute};
+    let err = |reason: String| {
+        problem(
+            UrdfKey::File,
+            format!(
+                "joint '{}' moves side-branch link '{}' and cannot be locked: {reason}",
+                joint.name, joint.child.link
+            ),
+        )
+    };
+    // position(joint) = multiplier * position(leader) + offset
+    let (mut multiplier, mut offset) = (1.0, 0.0);
+    let mut followed = vec![joint.name.as_str()];
+    let mut leader = joint;
+    while let Some(mimic) = &leader.mimic {
+        if chain.iter().any(|j| j.name == mimic.joint) {
+            return Err(err(format!(
+                "'{}' mimics '{}', a joint of the arm's chain",
+                leader.name, mimic.joint
+            )));
+        }
+        let Some(next) = tree.joints.get(mimic.joint.as_str()) else {
+            return Err(err(format!(
+                "'{}' mimics joint '{}', which does not exist",
+                leader.name, mimic.joint
+            )));
+        };
+        if followed.contains(&next.name.as_str()) {
+            return Err(err(format!("its <mimic> joints form a cycle: {} -> {}", followed.join(" -> "), next.name)));
+        }
+        let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+        if !all_finite(&[m, o]) {
+            return Err(err(format!("the <mimic> of '{}' is not finite", leader.name)));
+        }
+        offset += multiplier * o;
+        multiplier *= m;
+        followed.push(next.name.as_str());
+        leader = next;
+    }
+    for j in [joint, leader] {
+        if !matches!(j.joint_type, Revolute | Continuous | Prismatic) {
+            return Err(err(format!(
+                "'{}' is {:?}; only revolute, continuous and prismatic side branches can be locked",
+                j.name, j.joint_type
+            )));
+        }
+    }
+    if !within_limits(leader, 0.0) {
+        let whose = if leader.name == joint.name {
+            "its zero lies".to_string()
+        } else {
+            format!("the zero of '{}', which it mimics, lies", leader.name)
+        };
+        return Err(err(format!(
+            "{whose} outside the limits [{}, {}] and there is no <mimic> to follow",
+            leader.limit.lower, leader.limit.upper
+        )));
+    }
+    let position = offset;
+    if !within_limits(joint, position) {
+        return Err(err(format!(
+            "its <mimic>-consistent position {position} lies outside its limits [{}, {}]",
+            joint.limit.lower, joint.limit.upper
+        )));
+    }
+    Ok(position)
+}
+
+/// The rigid bodies: every placed link's mass and shapes, in its body's frame.
+fn bodies(
+    urdf: &urdf_rs::Robot,
+    placement: &Placement,
+    root: &str,
+    chain: &[&urdf_rs::Joint],
+    meshes: Option<&MeshSource>,
+) -> Result<Vec<Link>, UrdfProblem> {
+    let names = std::iter::once(root).chain(chain.iter().filter(|j| is_movable(j)).map(|j| j.child.link.as_str()));
+    let mut bodies: Vec<Link> = names
+        .map(|name| Link {
+            name: name.to_string(),
             inertial: Inertial::massless(),
             visuals: Vec::new(),
             collisions: Vec::new(),
         })
         .collect();
-    bodies[0].name = root.to_string();
-    for (i, joint) in chain
-        .iter()
-        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
-        .enumerate()
-    {
-        bodies[i + 1].name = joint.child.link.clone();
-    }
     for link in &urdf.links {
-        let Some(&b) = body_of.get(link.name.as_str()) else {
+        let Some(&b) = placement.body_of.get(link.name.as_str()) else {
             continue;
         };
-        let frame = frame_of[link.name.as_str()];
+        let frame = placement.frame_of[link.name.as_str()];
         let inertial = link_inertial(link, &frame)?;
         bodies[b].inertial = combine(&bodies[b].inertial, &inertial);
         for visual in &link.visual {
@@ -214,19 +444,29 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
                 .as_ref()
                 .and_then(|m| material_color(urdf, m))
                 .map(|c| c.map(|v| v as f32));
-            bodies[b].visuals.push(shape(
-                &link.name,
+            let element = Element {
+                link: &link.name,
+                kind: ElementKind::Visual,
+            };
+            bodies[b].visuals.extend(shapes(
+                element,
                 &visual.geometry,
                 frame * pose(&visual.origin),
                 color,
+                meshes,
             )?);
         }
         for collision in &link.collision {
-            bodies[b].collisions.push(shape(
-                &link.name,
+            let element = Element {
+                link: &link.name,
+                kind: ElementKind::Collision,
+            };
+            bodies[b].collisions.extend(shapes(
+                element,
                 &collision.geometry,
                 frame * pose(&collision.origin),
                 None,
+                meshes,
             )?);
         }
     }
@@ -238,35 +478,39 @@ pub fn robot_from_urdf(urdf: &urdf_rs::Robot, tcp_link: &str, base: Isometry3<f6
             ));
         }
     }
-
-    Ok(RobotModel {
-        name: urdf.name.clone(),
-        base,
-        links: bodies.try_into().expect("NJ + 1 bodies"),
-        joints: joints.try_into().expect("NJ joints"),
-        tcp_link: tcp_link.to_string(),
-        tcp_offset,
-    })
+    Ok(bodies)
 }
 
-fn revolute_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, UrdfProblem> {
+/// A joint of the chain: revolute (finite limits) or continuous (none: -inf, +inf).
+fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, UrdfProblem> {
     let err = |reason: String| problem(UrdfKey::File, format!("joint '{}': {reason}", joint.name));
     let axis = Vector3::from(*joint.axis.xyz);
     if !all_finite(axis.as_slice()) || axis.norm() < 1e-9 {
         return Err(err(format!("axis {:?} is not a direction", *joint.axis.xyz)));
     }
     let limit = &joint.limit;
-    if !all_finite(&[limit.lower, limit.upper]) || limit.lower >= limit.upper {
+    let (lower, upper) = if joint.joint_type == urdf_rs::JointType::Continuous {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    } else {
+        if !all_finite(&[limit.lower, limit.upper]) || limit.lower >= limit.upper {
+            return Err(err(format!(
+                "position limits [{}, {}] are not a finite range",
+                limit.lower, limit.upper
+            )));
+        }
+        (limit.lower, limit.upper)
+    };
+    if !(limit.velocity.is_finite() && limit.velocity > 0.0) {
         return Err(err(format!(
-            "position limits [{}, {}] are not a finite range",
-            limit.lower, limit.upper
+            "velocity limit {} must be positive (<limit velocity=...>)",
+            limit.velocity
         )));
     }
-    if !(limit.velocity.is_finite() && limit.velocity > 0.0) {
-        return Err(err(format!("velocity limit {} must be positive", limit.velocity)));
-    }
     if !(limit.effort.is_finite() && limit.effort > 0.0) {
-        return Err(err(format!("effort limit {} must be positive", limit.effort)));
+        return Err(err(format!(
+            "effort limit {} must be positive (<limit effort=...>; missing is 0); mechlab limits the joint torque to it",
+            limit.effort
+        )));
     }
     if !all_finite(origin.translation.vector.as_slice()) || !all_finite(origin.rotation.coords.as_slice()) {
         return Err(err("origin is not finite".into()));
@@ -275,8 +519,8 @@ fn revolute_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Join
         name: joint.name.clone(),
         origin,
         axis: Unit::new_normalize(axis),
-        lower: limit.lower,
-        upper: limit.upper,
+        lower,
+        upper,
         velocity: limit.velocity,
         effort: limit.effort,
     })
@@ -348,13 +592,39 @@ fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option
     })
 }
 
-fn shape(
-    link: &str,
+/// Which element of which link a shape comes from (for messages).
+#[derive(Clone, Copy)]
+struct Element<'a> {
+    link: &'a str,
+    kind: ElementKind,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ElementKind {
+    Visual,
+    Collision,
+}
+
+impl std::fmt::Display for Element<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match self.kind {
+            ElementKind::Visual => "visual",
+            ElementKind::Collision => "collision",
+        };
+        write!(f, "link '{}' <{kind}>", self.link)
+    }
+}
+
+/// The shapes of one `<visual>` or `<collision>`: one primitive, or a mesh file's
+/// triangles (a visual mesh as one shape per colour the file gives, a collision mesh as one).
+fn shapes(
+    element: Element,
     geometry: &urdf_rs::Geometry,
     origin: Isometry3<f64>,
     color: Option<[f32; 4]>,
-) -> Result<Shape, UrdfProblem> {
-    let err = |what: &str| problem(UrdfKey::File, format!("link '{link}': {what}"));
+    meshes: Option<&MeshSource>,
+) -> Result<Vec<Shape>, UrdfProblem> {
+    let err = |what: &str| problem(UrdfKey::File, format!("{element}: {what}"));
     let positive = |v: f64| v.is_finite() && v > 0.0;
     let geometry = match geometry {
         urdf_rs::Geometry::Box { size } if size.iter().all(|&s| positive(s)) => Geometry::Box {
@@ -371,16 +641,36 @@ fn shape(
             length: *length,
         },
         urdf_rs::Geometry::Sphere { radius } if positive(*radius) => Geometry::Sphere { radius: *radius },
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            return Err(err(&format!(
-                "mesh '{filename}' is not supported; use box, cylinder, capsule or sphere shapes"
-            )));
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let err = |reason: String| err(&format!("mesh '{filename}': {reason}"));
+            let Some(source) = meshes else {
+                return Err(err("a URDF without a file has no folder to look for meshes in".into()));
+            };
+            let file = resolve(filename, source.urdf, source.packages).map_err(|u| err(u.to_string()))?;
+            let parts = load_mesh(&file, scale.as_ref().map_or([1.0; 3], |s| **s)).map_err(err)?;
+            let parts = match element.kind {
+                ElementKind::Visual => parts,
+                ElementKind::Collision => vec![MeshPart::merged(&parts)],
+            };
+            return Ok(parts
+                .into_iter()
+                .map(|part| Shape {
+                    geometry: Geometry::Mesh {
+                        file: file.clone(),
+                        vertices: part.vertices,
+                        triangles: part.triangles,
+                        color: part.color,
+                    },
+                    origin,
+                    color,
+                })
+                .collect());
         }
         _ => return Err(err("a shape has a size that is not positive")),
     };
-    Ok(Shape {
+    Ok(vec![Shape {
         geometry,
         origin,
         color,
-    })
+    }])
 }

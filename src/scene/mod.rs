@@ -64,6 +64,8 @@ pub struct RobotSettings {
     pub stiffness: JointVector,
     pub damping_ratio: f64,
     pub tcp_link: String,
+    /// `robot.package_path`: folders for `package://` meshes, resolved against the scene's folder.
+    pub package_path: Vec<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -309,6 +311,7 @@ impl Scene {
                     "stiffness",
                     "damping_ratio",
                     "tcp_link",
+                    "package_path",
                 ],
             )?,
         )?;
@@ -483,10 +486,11 @@ fn joint_vector(s: &Section, key: &str, values: Vec<f64>) -> Result<JointVector,
 }
 
 fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
+    let scene_dir = path.parent().unwrap_or(Path::new(""));
     let urdf = match s.string("urdf")? {
         None => UrdfSource::Bundled,
         Some(file) if file.trim().is_empty() => return Err(s.error("urdf", "must name a file")),
-        Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
+        Some(file) => UrdfSource::File(scene_dir.join(file)),
     };
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
     let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
@@ -505,6 +509,12 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         return Err(s.error("damping_ratio", format!("{damping_ratio} is above 10")));
     }
     let tcp_link = s.string("tcp_link")?.unwrap_or_else(|| "tcp".to_string());
+    let package_path = s
+        .strings("package_path")?
+        .unwrap_or_default()
+        .iter()
+        .map(|folder| scene_dir.join(folder))
+        .collect();
     Ok(RobotSettings {
         urdf,
         base_position,
@@ -513,6 +523,7 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         stiffness,
         damping_ratio,
         tcp_link,
+        package_path,
     })
 }
 

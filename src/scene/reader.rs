@@ -176,6 +176,24 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// An array of non-empty strings.
+    pub fn strings(&self, key: &str) -> Result<Option<Vec<String>>, InputError> {
+        match self.table.get(key) {
+            None => Ok(None),
+            Some(Value::Array(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::String(s) if !s.trim().is_empty() => Ok(s.clone()),
+                    Value::String(_) => Err(self.error(key, format!("element {i}: must not be empty"))),
+                    other => Err(self.error(key, format!("element {i}: expected a string, found {}", type_name(other)))),
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some),
+            Some(other) => Err(self.error(key, format!("expected an array of strings, found {}", type_name(other)))),
+        }
+    }
+
     /// One of a fixed set of words.
     pub fn choice<T: Copy>(&self, key: &str, options: &[(&str, T)]) -> Result<Option<T>, InputError> {
         let Some(word) = self.string(key)? else {

@@ -6,6 +6,8 @@
 //!
 //! Rapier works in f32 with glam types; everything here converts at the boundary.
 
+pub mod shapes;
+
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
@@ -133,11 +135,14 @@ impl World {
             let align = x_onto(&joint.axis);
             let frame1 = joint.origin * Isometry3::from_parts(Translation3::identity(), align);
             let frame2 = Isometry3::from_parts(Translation3::identity(), align);
-            let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                 .local_frame1(to_rpose(&frame1))
                 .local_frame2(to_rpose(&frame2))
-                .limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32])
                 .contacts_enabled(false);
+            // A continuous joint (infinite limits) gets none.
+            if joint.lower.is_finite() && joint.upper.is_finite() {
+                data = data.limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32]);
+            }
             let handle = physics
                 .insert_multibody_joint(links[i], links[i + 1], data)
                 .expect("a serial chain has no loop");

@@ -19,7 +19,21 @@ use rerun::{Scalars, StoreKind, TextLog};
 
 /// Runs the `mechlab` binary: (exit code, stdout, stderr).
 pub fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    mechlab_with_env(args, &[])
+}
+
+/// Runs the `mechlab` binary with environment variables set (`Some`) or removed
+/// (`None`) for that process only.
+pub fn mechlab_with_env(args: &[&str], env: &[(&str, Option<&str>)]) -> (i32, String, String) {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_mechlab"));
+    command.args(args);
+    for (name, value) in env {
+        match value {
+            Some(value) => command.env(name, value),
+            None => command.env_remove(name),
+        };
+    }
+    let out = command.output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -75,7 +89,9 @@ impl Lcg {
 
     /// A configuration inside the joint limits, `margin` (a fraction of each range) away from them.
     pub fn configuration(&mut self, model: &RobotModel, margin: f64) -> JointVector {
-        let (lower, upper) = (model.lower_limits(), model.upper_limits());
+        // A continuous joint (infinite limits) turns over one revolution.
+        let lower = model.lower_limits().map(|l| l.max(-std::f64::consts::PI));
+        let upper = model.upper_limits().map(|u| u.min(std::f64::consts::PI));
         JointVector::from_fn(|i, _| lower[i] + (upper[i] - lower[i]) * (margin + (1.0 - 2.0 * margin) * self.uniform()))
     }
 }
