@@ -59,7 +59,10 @@ fn mesh_arm_finds_its_package_through_ros_package_path_or_ament_prefix_path() {
     );
 
     let packages = packages();
-    let ros = [("ROS_PACKAGE_PATH", Some(packages.as_str())), ("AMENT_PREFIX_PATH", None)];
+    let ros = [
+        ("ROS_PACKAGE_PATH", Some(packages.as_str())),
+        ("AMENT_PREFIX_PATH", None),
+    ];
     let (code, stdout, stderr) = mechlab_with_env(&["check", &scene], &ros);
     assert_eq!(code, 0, "{stdout}{stderr}");
 
@@ -139,20 +142,27 @@ fn meshes_load_scaled_with_their_own_colours() {
     let s = mesh_arm();
     let robot = &s.robot;
     let meshes = descriptions().join("packages/mechlab_test_meshes/meshes");
-    let expected: Vec<PathBuf> = ["box.dae", "cube.stl", "prism.obj"].iter().map(|f| meshes.join(f)).collect();
+    let expected: Vec<PathBuf> = ["box.dae", "cube.stl", "prism.obj"]
+        .iter()
+        .map(|f| meshes.join(f))
+        .collect();
     assert_eq!(mesh_files(robot), expected);
 
-    // OBJ: a hexagonal prism of radius 1 and height 1 scaled to (0.065, 0.065, 0.2),
+    // OBJ: a hexagonal prism of radius 1 and height 1 scaled to (0.065, 0.065, 0.2005),
     // two hexagons (4 triangles each) and six sides (2 each); colour from its .mtl.
     let (file, vertices, triangles, color) = mesh_of(robot, 1, true);
     assert_eq!(file, meshes.join("prism.obj"));
     assert_eq!(triangles.len(), 20);
     let (low, high) = extents(vertices);
-    assert_near(high, [0.065, 0.065 * 3f32.sqrt() / 2.0, 0.1], "prism top");
-    assert_near(low, [-0.065, -0.065 * 3f32.sqrt() / 2.0, -0.1], "prism bottom");
+    assert_near(high, [0.065, 0.065 * 3f32.sqrt() / 2.0, 0.10025], "prism top");
+    assert_near(low, [-0.065, -0.065 * 3f32.sqrt() / 2.0, -0.10025], "prism bottom");
     let [r, g, b, _] = color.expect("the .mtl gives a colour");
     assert_near([r, g, b], [0.9, 0.5, 0.1], "prism colour");
-    assert_eq!(robot.links[1].visuals[0].color, Some([1.0, 0.45, 0.0, 1.0]), "URDF material");
+    assert_eq!(
+        robot.links[1].visuals[0].color,
+        Some([1.0, 0.45, 0.0, 1.0]),
+        "URDF material"
+    );
 
     // STL: a unit cube scaled to (0.11, 0.11, 0.078), no colour of its own.
     let (_, vertices, triangles, color) = mesh_of(robot, 6, true);
@@ -220,7 +230,10 @@ fn numerical_jacobian(model: &RobotModel, q: &JointVector) -> Jacobian {
         let mut minus = *q;
         plus[joint] += h;
         minus[joint] -= h;
-        let (a, b) = (forward_kinematics(model, &plus).tcp, forward_kinematics(model, &minus).tcp);
+        let (a, b) = (
+            forward_kinematics(model, &plus).tcp,
+            forward_kinematics(model, &minus).tcp,
+        );
         let twist = if row < 3 {
             a.translation.vector - b.translation.vector
         } else {
@@ -262,7 +275,11 @@ fn kinematics_of_every_test_arm_match_finite_differences_and_potential_energy() 
             let q = rng.configuration(model, 0.1);
             let poses = forward_kinematics(model, &q);
             let jacobian_error = (tcp_jacobian(model, &poses) - numerical_jacobian(model, &q)).amax();
-            assert!(jacobian_error < 1e-6, "{}: Jacobian off by {jacobian_error}", model.name);
+            assert!(
+                jacobian_error < 1e-6,
+                "{}: Jacobian off by {jacobian_error}",
+                model.name
+            );
             let gravity_error = (gravity_torques(model, &poses, &g) - numerical_gravity(model, &q, &g)).amax();
             assert!(gravity_error < 1e-6, "{}: gravity off by {gravity_error}", model.name);
         }
@@ -337,7 +354,10 @@ fn recording_shows_the_meshes_and_the_collision_view() {
         assert_eq!(positions, vertices.len(), "{visual}");
         let collision = format!("/world/robot/{}/collision_0", link.name);
         let strips = chunks_of(&chunks, &collision)
-            .filter(|c| c.components().contains_component(LineStrips3D::descriptor_strips().component))
+            .filter(|c| {
+                c.components()
+                    .contains_component(LineStrips3D::descriptor_strips().component)
+            })
             .count();
         assert_eq!(strips, 1, "{collision}");
     }
@@ -356,7 +376,10 @@ fn invalid_descriptions_name_the_urdf_element() {
             "urdf_mesh_unknown_package",
             "mesh 'package://no_such_package/meshes/cube.stl': package 'no_such_package' not found",
         ),
-        ("urdf_mesh_unreadable", "link 'lwr_link_6' <visual> mesh 'not_a_mesh.stl': cannot read "),
+        (
+            "urdf_mesh_unreadable",
+            "link 'lwr_link_6' <visual> mesh 'not_a_mesh.stl': cannot read ",
+        ),
         (
             "urdf_branch_unlockable",
             "joint 'finger_left_joint' moves side-branch link 'finger_left' and cannot be locked: its zero lies \
@@ -367,7 +390,10 @@ fn invalid_descriptions_name_the_urdf_element() {
             "urdf_five_joints",
             "the chain from 'lwr_base' to 'tcp' has 5 revolute or continuous joints; mechlab needs 6 or 7",
         ),
-        ("urdf_eight_joints", "has 8 revolute or continuous joints; mechlab needs 6 or 7"),
+        (
+            "urdf_eight_joints",
+            "has 8 revolute or continuous joints; mechlab needs 6 or 7",
+        ),
         ("urdf_no_effort", "joint 'lwr_a4': effort limit 0 must be positive"),
         ("urdf_duplicate_link", "two links are named 'lwr_link_5'"),
         ("urdf_duplicate_joint", "two joints are named 'lwr_a4'"),
@@ -376,7 +402,10 @@ fn invalid_descriptions_name_the_urdf_element() {
         let scene = root().join(format!("tests/invalid/{name}.toml"));
         let (code, _, stderr) = mechlab_with_env(&["check", scene.to_str().unwrap()], &NO_SEARCH_PATH);
         assert_eq!(code, 2, "{name}: {stderr}");
-        assert!(stderr.contains("tests/invalid/urdf/"), "{name} does not name its URDF: {stderr}");
+        assert!(
+            stderr.contains("tests/invalid/urdf/"),
+            "{name} does not name its URDF: {stderr}"
+        );
         assert!(stderr.contains(reason), "{name}: expected `{reason}` in {stderr}");
     }
 }
@@ -399,7 +428,10 @@ fn oversized_urdf_and_mesh_files_are_refused_by_size() {
     std::fs::File::create(&big_urdf).unwrap().set_len(17 << 20).unwrap();
     let (code, _, stderr) = mechlab(&["check", &scene(&big_urdf)]);
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("robot.urdf: ") && stderr.contains("at most 16 MiB"), "{stderr}");
+    assert!(
+        stderr.contains("robot.urdf: ") && stderr.contains("at most 16 MiB"),
+        "{stderr}"
+    );
 
     let big_mesh = dir.join("big.stl");
     std::fs::File::create(&big_mesh).unwrap().set_len(65 << 20).unwrap();
@@ -414,7 +446,10 @@ fn oversized_urdf_and_mesh_files_are_refused_by_size() {
     let (code, _, stderr) = mechlab(&["check", &scene(&urdf_path)]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
-        stderr.contains(&format!("{} is 65.0 MiB; mechlab reads mesh files of at most 64 MiB", big_mesh.display())),
+        stderr.contains(&format!(
+            "{} is 65.0 MiB; mechlab reads mesh files of at most 64 MiB",
+            big_mesh.display()
+        )),
         "{stderr}"
     );
 }

@@ -23,8 +23,7 @@ impl MeshPart {
     fn append(&mut self, vertices: &[[f32; 3]], triangles: &[[u32; 3]]) {
         let offset = self.vertices.len() as u32;
         self.vertices.extend_from_slice(vertices);
-        self.triangles
-            .extend(triangles.iter().map(|t| t.map(|i| i + offset)));
+        self.triangles.extend(triangles.iter().map(|t| t.map(|i| i + offset)));
     }
 
     /// All parts as one mesh without a colour.
@@ -78,7 +77,9 @@ fn catching_panics<T>(f: impl FnOnce() -> T) -> Option<T> {
 /// (files without colours give one part). Every problem is a reason naming the file.
 pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<MeshPart>, String> {
     if let Some(s) = scale.iter().find(|s| !s.is_finite() || **s == 0.0) {
-        return Err(format!("scale {scale:?} has the factor {s}; factors must be finite and not zero"));
+        return Err(format!(
+            "scale {scale:?} has the factor {s}; factors must be finite and not zero"
+        ));
     }
     let loader = mesh_loader::Loader::default().custom_reader(read_capped);
     let scene = catching_panics(|| loader.load(path))

@@ -50,10 +50,20 @@ pub struct Shape {
 /// The geometries mechlab understands.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Geometry {
-    Box { size: Vector3<f64> },
-    Cylinder { radius: f64, length: f64 },
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Box {
+        size: Vector3<f64>,
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// Triangles read from a mesh file: vertices in the shape's frame (which
     /// [`Shape::origin`] places in the link frame), the URDF's `scale` applied,
     /// and the file's own colour for them if it has one.

@@ -51,7 +51,11 @@ impl std::fmt::Display for Unresolved {
             if paths.is_empty() {
                 "nowhere (no folders to search)".to_string()
             } else {
-                paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                paths
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             }
         };
         match self {
@@ -77,9 +81,7 @@ pub fn resolve(uri: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf
     if let Some(rest) = uri.strip_prefix("package://") {
         let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
         if package.is_empty() || inner.is_empty() {
-            return Err(Unresolved::Unsupported(format!(
-                "'{uri}' is not package://NAME/PATH"
-            )));
+            return Err(Unresolved::Unsupported(format!("'{uri}' is not package://NAME/PATH")));
         }
         return resolve_package(package, inner, urdf, packages);
     }
@@ -101,11 +103,12 @@ pub fn resolve(uri: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf
 }
 
 fn resolve_package(package: &str, inner: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf, Unresolved> {
-    let above_urdf = urdf
+    // From the absolute path, so that a relative one still reaches the folders above it.
+    let absolute = std::path::absolute(urdf).unwrap_or_else(|_| urdf.to_path_buf());
+    let above_urdf = absolute
         .parent()
         .into_iter()
         .flat_map(Path::ancestors)
-        .filter(|p| !p.as_os_str().is_empty())
         .map(Path::to_path_buf);
     let searched: Vec<PathBuf> = packages.roots.iter().cloned().chain(above_urdf).collect();
     let mut tried = Vec::new();
@@ -163,13 +166,22 @@ mod tests {
     fn package_uris_resolve_in_search_order_then_above_the_urdf() {
         let tree = Tree::new(
             "order",
-            &["a/pkg/m.stl", "b/pkg/m.stl", "b/pkg/only_b.stl", "desc/pkg/up.stl", "desc/robot/r.urdf"],
+            &[
+                "a/pkg/m.stl",
+                "b/pkg/m.stl",
+                "b/pkg/only_b.stl",
+                "desc/pkg/up.stl",
+                "desc/robot/r.urdf",
+            ],
         );
         let urdf = tree.0.join("desc/robot/r.urdf");
         let packages = PackagePath {
             roots: vec![tree.0.join("missing"), tree.0.join("a"), tree.0.join("b")],
         };
-        assert_eq!(resolve("package://pkg/m.stl", &urdf, &packages), Ok(tree.0.join("a/pkg/m.stl")));
+        assert_eq!(
+            resolve("package://pkg/m.stl", &urdf, &packages),
+            Ok(tree.0.join("a/pkg/m.stl"))
+        );
         // A package folder without the file does not stop the search.
         assert_eq!(
             resolve("package://pkg/only_b.stl", &urdf, &packages),
@@ -183,7 +195,10 @@ mod tests {
         let itself = PackagePath {
             roots: vec![tree.0.join("a/pkg")],
         };
-        assert_eq!(resolve("package://pkg/m.stl", &urdf, &itself), Ok(tree.0.join("a/pkg/m.stl")));
+        assert_eq!(
+            resolve("package://pkg/m.stl", &urdf, &itself),
+            Ok(tree.0.join("a/pkg/m.stl"))
+        );
     }
 
     #[test]
@@ -220,7 +235,10 @@ mod tests {
             resolve("ftp:///m.stl", &urdf, &packages),
             Err(Unresolved::Unsupported(_))
         ));
-        assert!(matches!(resolve("package://pkg", &urdf, &packages), Err(Unresolved::Unsupported(_))));
+        assert!(matches!(
+            resolve("package://pkg", &urdf, &packages),
+            Err(Unresolved::Unsupported(_))
+        ));
     }
 
     #[test]
@@ -233,6 +251,10 @@ mod tests {
             .map(PathBuf::from)
             .collect();
         assert_eq!(p.roots, expected);
-        assert!(PackagePath::from_variables(OsStr::new(""), OsStr::new(""), &[]).roots.is_empty());
+        assert!(
+            PackagePath::from_variables(OsStr::new(""), OsStr::new(""), &[])
+                .roots
+                .is_empty()
+        );
     }
 }

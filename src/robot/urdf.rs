@@ -374,7 +374,11 @@ fn locked_position(joint: &urdf_rs::Joint, tree: &Tree, chain: &[&urdf_rs::Joint
             )));
         };
         if followed.contains(&next.name.as_str()) {
-            return Err(err(format!("its <mimic> joints form a cycle: {} -> {}", followed.join(" -> "), next.name)));
+            return Err(err(format!(
+                "its <mimic> joints form a cycle: {} -> {}",
+                followed.join(" -> "),
+                next.name
+            )));
         }
         let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
         if !all_finite(&[m, o]) {
@@ -642,7 +646,7 @@ fn shapes(
         },
         urdf_rs::Geometry::Sphere { radius } if positive(*radius) => Geometry::Sphere { radius: *radius },
         urdf_rs::Geometry::Mesh { filename, scale } => {
-            let err = |reason: String| err(&format!("mesh '{filename}': {reason}"));
+            let err = |reason: String| problem(UrdfKey::File, format!("{element} mesh '{filename}': {reason}"));
             let Some(source) = meshes else {
                 return Err(err("a URDF without a file has no folder to look for meshes in".into()));
             };

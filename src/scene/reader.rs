@@ -186,7 +186,10 @@ impl<'a> Section<'a> {
                 .map(|(i, v)| match v {
                     Value::String(s) if !s.trim().is_empty() => Ok(s.clone()),
                     Value::String(_) => Err(self.error(key, format!("element {i}: must not be empty"))),
-                    other => Err(self.error(key, format!("element {i}: expected a string, found {}", type_name(other)))),
+                    other => Err(self.error(
+                        key,
+                        format!("element {i}: expected a string, found {}", type_name(other)),
+                    )),
                 })
                 .collect::<Result<Vec<_>, _>>()
                 .map(Some),

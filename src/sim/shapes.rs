@@ -195,12 +195,24 @@ mod tests {
             parry_shape(&shape).unwrap().0.mass_properties(1.0).mass()
         };
         let pi = std::f32::consts::PI;
-        assert!((volume(Geometry::Box { size: Vector3::new(1.0, 2.0, 3.0) }) - 6.0).abs() < 1e-5);
-        let cylinder = volume(Geometry::Cylinder { radius: 0.5, length: 2.0 });
+        assert!(
+            (volume(Geometry::Box {
+                size: Vector3::new(1.0, 2.0, 3.0)
+            }) - 6.0)
+                .abs()
+                < 1e-5
+        );
+        let cylinder = volume(Geometry::Cylinder {
+            radius: 0.5,
+            length: 2.0,
+        });
         assert!((cylinder - pi * 0.5).abs() < 1e-5);
         let sphere = volume(Geometry::Sphere { radius: 1.0 });
         assert!((sphere - 4.0 / 3.0 * pi).abs() < 1e-5);
-        let capsule = volume(Geometry::Capsule { radius: 1.0, length: 2.0 });
+        let capsule = volume(Geometry::Capsule {
+            radius: 1.0,
+            length: 2.0,
+        });
         assert!((capsule - (2.0 * pi + 4.0 / 3.0 * pi)).abs() < 1e-4);
     }
 }
