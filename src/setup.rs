@@ -6,8 +6,8 @@ use nalgebra::{Isometry3, Translation3};
 
 use crate::error::InputError;
 use crate::robot::{
-    IkOptions, JointVector, PackagePath, RobotModel, ToolTarget, UrdfKey, UrdfProblem, load_robot, robot_from_urdf,
-    rotation_from_rpy, solve_tool_target,
+    IkOptions, JointVector, PackagePath, RobotModel, ToolTarget, UrdfKey, UrdfProblem, load_robot, resolve,
+    robot_from_urdf, rotation_from_rpy, solve_tool_target,
 };
 use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
 
@@ -27,17 +27,18 @@ impl Setup {
             Translation3::from(settings.base_position),
             rotation_from_rpy(settings.base_rpy),
         );
+        let packages = PackagePath::from_environment(&settings.package_path);
         let robot = match &settings.urdf {
             UrdfSource::Bundled => {
                 let urdf = urdf_rs::read_from_string(BUNDLED_URDF).expect("the bundled URDF parses");
                 robot_from_urdf(&urdf, &settings.tcp_link, base)
             }
-            UrdfSource::File(path) => load_robot(
-                path,
-                &settings.tcp_link,
-                base,
-                &PackagePath::from_environment(&settings.package_path),
-            ),
+            UrdfSource::File(path) => load_robot(path, &settings.tcp_link, base, &packages),
+            UrdfSource::Package(uri) => {
+                let path = resolve(uri, &scene.path, &packages)
+                    .map_err(|u| InputError::new(&scene.path, "robot.urdf", format!("'{uri}': {u}")))?;
+                load_robot(&path, &settings.tcp_link, base, &packages)
+            }
         }
         .map_err(|UrdfProblem { key, reason }| {
             let key = match key {

@@ -453,3 +453,42 @@ fn oversized_urdf_and_mesh_files_are_refused_by_size() {
         "{stderr}"
     );
 }
+
+#[test]
+fn robot_urdf_may_be_a_package_uri() {
+    let dir = scratch("urdf-package");
+    let package = dir.join("descriptions/arm_description/urdf");
+    std::fs::create_dir_all(&package).unwrap();
+    std::fs::copy(
+        descriptions().join("urdf/continuous_arm.urdf"),
+        package.join("arm.urdf"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(descriptions().join("continuous_drawer.toml")).unwrap();
+    let scene = |uri: &str| {
+        let path = dir.join("scene.toml");
+        let robot = format!("urdf = \"{uri}\"\npackage_path = [\"descriptions\"]");
+        std::fs::write(&path, text.replace("urdf = \"urdf/continuous_arm.urdf\"", &robot)).unwrap();
+        path.display().to_string()
+    };
+    let found = scene("package://arm_description/urdf/arm.urdf");
+    let (code, stdout, stderr) = mechlab_with_env(&["check", &found], &NO_SEARCH_PATH);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let unknown = scene("package://other_description/urdf/arm.urdf");
+    let (code, _, stderr) = mechlab_with_env(&["check", &unknown], &NO_SEARCH_PATH);
+    assert_eq!(code, 2, "{stderr}");
+    let expected = format!(
+        "error: {unknown}: robot.urdf: 'package://other_description/urdf/arm.urdf': package 'other_description' not found"
+    );
+    assert!(stderr.starts_with(&expected), "{stderr}");
+}
+
+/// The Franka Panda of example-robot-data (not part of mechlab, see the README):
+/// `ROS_PACKAGE_PATH=<its share folder> cargo test --release --test descriptions -- --ignored panda`.
+#[test]
+#[ignore = "needs example-robot-data on ROS_PACKAGE_PATH"]
+fn panda_opens_the_vertical_drawer() {
+    let scene = root().join("scenes/external/panda_drawer.toml").display().to_string();
+    let (code, stdout, stderr) = mechlab(&["run", &scene, "--json"]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+}

@@ -208,17 +208,32 @@ fn builder(setup: &Setup, rate_hz: f64) -> Result<RecordingStreamBuilder, Record
     Ok(RecordingStreamBuilder::new("mechlab")
         .enabled(true)
         .recording_name(format!("{} ({})", scene.name, strategy_name(scene.controller.strategy)))
-        .with_blueprint(blueprint()))
+        .with_blueprint(blueprint(&setup.robot)))
 }
 
-/// The layout: the 3D view and the events on the left, the plots on the right, time at the end.
-fn blueprint() -> Blueprint {
+/// The layout: the 3D views (the arm as it looks, and its collision shapes) and
+/// the events on the left, the plots on the right, time at the end.
+fn blueprint(robot: &RobotModel) -> Blueprint {
     let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
-    let left = Vertical::new([
-        Spatial3DView::new("arm and mechanism").with_origin("/world").into(),
-        TextLogView::new("events").with_origin(EVENTS).into(),
-    ])
-    .with_row_shares([5.0, 1.0]);
+    let (visuals, collisions) = scene::shape_entities(robot);
+    let world_without = |hidden: &[rerun::EntityPath]| {
+        let rules = hidden.iter().map(|path| format!("- {path}"));
+        std::iter::once("+ /world/**".to_string())
+            .chain(rules)
+            .collect::<Vec<_>>()
+    };
+    let views = Tabs::new([
+        Spatial3DView::new("arm and mechanism")
+            .with_origin("/world")
+            .with_contents(world_without(&collisions))
+            .into(),
+        Spatial3DView::new("collision shapes")
+            .with_origin("/world")
+            .with_contents(world_without(&visuals))
+            .into(),
+    ]);
+    let left = Vertical::new([views.into(), TextLogView::new("events").with_origin(EVENTS).into()])
+        .with_row_shares([5.0, 1.0]);
     let joints = Tabs::new([
         plot("q [rad]", "/plots/q"),
         plot("q_v [rad]", "/plots/q_v"),

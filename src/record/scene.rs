@@ -132,13 +132,11 @@ pub fn log_static(
 ) -> RecordingStreamResult<()> {
     stream.log_static(WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     for (link, collision) in robot.links.iter().zip(&collision.links) {
-        let link_path = link_path(&link.name);
-        let child = |name: String| link_path.join(&EntityPath::from(name.as_str()));
         for (k, shape) in link.visuals.iter().enumerate() {
-            log_shape(stream, &child(format!("visual_{k}")), shape)?;
+            log_shape(stream, &shape_path(&link.name, VISUAL, k), shape)?;
         }
         for (k, shape) in collision.iter().enumerate() {
-            log_collision(stream, &child(format!("collision_{k}")), shape)?;
+            log_collision(stream, &shape_path(&link.name, COLLISION, k), shape)?;
         }
     }
     stream.log_static(link_path(&robot.links[0].name), &transform(&world.link_poses()[0]))?;
@@ -159,6 +157,29 @@ pub fn log_static(
 
 fn link_path(name: &str) -> EntityPath {
     EntityPath::from(ROBOT).join(&EntityPath::from_single_string(name))
+}
+
+const VISUAL: &str = "visual";
+const COLLISION: &str = "collision";
+
+/// The entity of a link's `k`-th visual or collision shape.
+fn shape_path(link: &str, kind: &str, k: usize) -> EntityPath {
+    link_path(link).join(&EntityPath::from(format!("{kind}_{k}").as_str()))
+}
+
+/// The entities of the arm's visual shapes and of its collision shapes (one per `<collision>` shape).
+pub fn shape_entities(robot: &RobotModel) -> (Vec<EntityPath>, Vec<EntityPath>) {
+    let entities = |kind: &str, count: fn(&crate::robot::Link) -> usize| {
+        robot
+            .links
+            .iter()
+            .flat_map(|link| (0..count(link)).map(move |k| shape_path(&link.name, kind, k)))
+            .collect()
+    };
+    (
+        entities(VISUAL, |link| link.visuals.len()),
+        entities(COLLISION, |link| link.collisions.len()),
+    )
 }
 
 /// One visual shape, placed by a static transform in its link's frame.

@@ -53,6 +53,8 @@ pub enum UrdfSource {
     Bundled,
     /// A file, resolved against the scene's folder.
     File(PathBuf),
+    /// A `package://NAME/PATH` URI, found on the package search path (see `robot.package_path`).
+    Package(String),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -490,6 +492,7 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
     let urdf = match s.string("urdf")? {
         None => UrdfSource::Bundled,
         Some(file) if file.trim().is_empty() => return Err(s.error("urdf", "must name a file")),
+        Some(uri) if uri.starts_with("package://") => UrdfSource::Package(uri),
         Some(file) => UrdfSource::File(scene_dir.join(file)),
     };
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
