@@ -102,7 +102,11 @@ fn mesh_arm_opens_the_drawer_exactly_as_the_lwr_does() {
     assert_eq!(summary_without_timing(&meshes), summary_without_timing(&primitives));
 }
 
-fn mesh_of(model: &RobotModel, link: usize, visual: bool) -> (&Path, &[[f32; 3]], &[[u32; 3]], Option<[f32; 4]>) {
+/// A mesh shape's file, vertices, triangles and own colour.
+type MeshParts<'a> = (&'a Path, &'a [[f32; 3]], &'a [[u32; 3]], Option<[f32; 4]>);
+
+/// The first visual (or collision) shape of a link, which must be a mesh.
+fn mesh_of(model: &RobotModel, link: usize, visual: bool) -> MeshParts<'_> {
     let shapes = if visual {
         &model.links[link].visuals
     } else {
