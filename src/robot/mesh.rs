@@ -147,3 +147,44 @@ pub fn mesh_files(robot: &RobotModel) -> Vec<PathBuf> {
     files.dedup();
     files
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_mesh(file: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/descriptions/packages/mechlab_test_meshes/meshes")
+            .join(file)
+    }
+
+    /// The volume the triangles enclose, positive when they face outwards.
+    fn signed_volume(part: &MeshPart) -> f64 {
+        let v = |i: u32| nalgebra::Vector3::from(part.vertices[i as usize].map(f64::from));
+        part.triangles
+            .iter()
+            .map(|&[a, b, c]| v(a).dot(&v(b).cross(&v(c))) / 6.0)
+            .sum()
+    }
+
+    #[test]
+    fn scaled_and_mirrored_meshes_keep_facing_outwards() {
+        for file in ["cube.stl", "box.dae", "prism.obj"] {
+            let plain = MeshPart::merged(&load_mesh(&test_mesh(file), [1.0; 3]).unwrap());
+            let mirrored = MeshPart::merged(&load_mesh(&test_mesh(file), [-2.0, 1.0, 3.0]).unwrap());
+            let volume = signed_volume(&plain);
+            assert!(volume > 0.9, "{file}: {volume}");
+            assert!((signed_volume(&mirrored) - 6.0 * volume).abs() < 1e-4, "{file}");
+        }
+    }
+
+    #[test]
+    fn zero_scale_and_malformed_files_are_reasons_not_panics() {
+        let zero = load_mesh(&test_mesh("cube.stl"), [1.0, 0.0, 1.0]).unwrap_err();
+        assert!(zero.contains("the factor 0"), "{zero}");
+        let missing = load_mesh(&test_mesh("none.stl"), [1.0; 3]).unwrap_err();
+        assert!(missing.contains("none.stl"), "{missing}");
+        assert_eq!(catching_panics(|| 3), Some(3));
+        assert_eq!(catching_panics(|| -> i32 { panic!("a parser bug") }), None);
+    }
+}
