@@ -512,12 +512,18 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         return Err(s.error("damping_ratio", format!("{damping_ratio} is above 10")));
     }
     let tcp_link = s.string("tcp_link")?.unwrap_or_else(|| "tcp".to_string());
-    let package_path = s
+    let package_path: Vec<PathBuf> = s
         .strings("package_path")?
         .unwrap_or_default()
         .iter()
         .map(|folder| scene_dir.join(folder))
         .collect();
+    if let Some((i, folder)) = package_path.iter().enumerate().find(|(_, f)| !f.is_dir()) {
+        return Err(s.error(
+            "package_path",
+            format!("element {i}: {} is not a folder", folder.display()),
+        ));
+    }
     Ok(RobotSettings {
         urdf,
         base_position,
