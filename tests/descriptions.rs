@@ -14,6 +14,7 @@ use mechlab::robot::{
 };
 use mechlab::scene::Override;
 use mechlab::setup::Setup;
+use mechlab::sim::World;
 use mechlab::sim::shapes::ArmShapes;
 use nalgebra::{Point3, Vector3};
 use rerun::components::Position3D;
@@ -198,6 +199,19 @@ fn continuous_joint_has_no_limits_and_the_arm_opens_the_drawer() {
     assert!(s.robot.within_limits(&far, 0.1));
     let (code, stdout, stderr) = mechlab(&["run", &scene_arg("continuous_drawer.toml"), "--json"]);
     assert_eq!(code, 0, "{stdout}{stderr}");
+
+    // Beyond the half turn a revolute joint of the LWR may reach, in the model and in Rapier.
+    let turned = described(
+        "continuous_drawer.toml",
+        &["robot.initial_q=[0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 4.0]"],
+    );
+    assert!(turned.q0[NJ - 1] > 3.5, "{:?}", turned.q0);
+    let read_back = World::new(&turned).measure().q;
+    assert!(
+        (read_back - turned.q0).amax() < 1e-5,
+        "{read_back:?} vs {:?}",
+        turned.q0
+    );
 }
 
 #[test]
