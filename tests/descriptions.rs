@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use common::{Lcg, chunks_of, decode_file, mechlab, mechlab_with_env, recording_chunks, root, scratch};
 use mechlab::commands::prepare;
 use mechlab::robot::{
-    Geometry, Jacobian, JointVector, NJ, RobotModel, forward_kinematics, gravity_torques, mesh_files, tcp_jacobian,
+    Geometry, Jacobian, JointVector, NJ, RobotModel, TriangleMesh, forward_kinematics, gravity_torques, mesh_files,
+    tcp_jacobian,
 };
 use mechlab::scene::Override;
 use mechlab::setup::Setup;
@@ -103,23 +104,15 @@ fn mesh_arm_opens_the_drawer_exactly_as_the_lwr_does() {
     assert_eq!(summary_without_timing(&meshes), summary_without_timing(&primitives));
 }
 
-/// A mesh shape's file, vertices, triangles and own colour.
-type MeshParts<'a> = (&'a Path, &'a [[f32; 3]], &'a [[u32; 3]], Option<[f32; 4]>);
-
 /// The first visual (or collision) shape of a link, which must be a mesh.
-fn mesh_of(model: &RobotModel, link: usize, visual: bool) -> MeshParts<'_> {
+fn mesh_of(model: &RobotModel, link: usize, visual: bool) -> &TriangleMesh {
     let shapes = if visual {
         &model.links[link].visuals
     } else {
         &model.links[link].collisions
     };
     match &shapes[0].geometry {
-        Geometry::Mesh {
-            file,
-            vertices,
-            triangles,
-            color,
-        } => (file, vertices, triangles, *color),
+        Geometry::Mesh(mesh) => mesh,
         other => panic!("link {link}: {other:?} is not a mesh"),
     }
 }
@@ -155,8 +148,13 @@ fn meshes_load_scaled_with_their_own_colours() {
 
     // OBJ: a hexagonal prism of radius 1 and height 1 scaled to (0.065, 0.065, 0.2005),
     // two hexagons (4 triangles each) and six sides (2 each); colour from its .mtl.
-    let (file, vertices, triangles, color) = mesh_of(robot, 1, true);
-    assert_eq!(file, meshes.join("prism.obj"));
+    let TriangleMesh {
+        file,
+        vertices,
+        triangles,
+        color,
+    } = mesh_of(robot, 1, true);
+    assert_eq!(*file, meshes.join("prism.obj"));
     assert_eq!(triangles.len(), 20);
     let (low, high) = extents(vertices);
     assert_near(high, [0.065, 0.065 * 3f32.sqrt() / 2.0, 0.10025], "prism top");
@@ -170,12 +168,22 @@ fn meshes_load_scaled_with_their_own_colours() {
     );
 
     // STL: a unit cube scaled to (0.11, 0.11, 0.078), no colour of its own.
-    let (_, vertices, triangles, color) = mesh_of(robot, 6, true);
-    assert_eq!((triangles.len(), color), (12, None));
+    let TriangleMesh {
+        vertices,
+        triangles,
+        color,
+        ..
+    } = mesh_of(robot, 6, true);
+    assert_eq!((triangles.len(), *color), (12, None));
     assert_near(extents(vertices).1, [0.055, 0.055, 0.039], "cube");
 
     // COLLADA: a unit cube with a blue material, scaled to (0.08, 0.08, 0.06).
-    let (_, vertices, triangles, color) = mesh_of(robot, 7, true);
+    let TriangleMesh {
+        vertices,
+        triangles,
+        color,
+        ..
+    } = mesh_of(robot, 7, true);
     assert_eq!(triangles.len(), 12);
     assert_near(extents(vertices).1, [0.04, 0.04, 0.03], "box");
     let [r, g, b, _] = color.expect("the material gives a colour");
@@ -184,7 +192,7 @@ fn meshes_load_scaled_with_their_own_colours() {
     // Collision meshes: one shape per file, no colour.
     for link in 0..=NJ {
         assert_eq!(robot.links[link].collisions.len(), 1, "link {link}");
-        assert_eq!(mesh_of(robot, link, false).3, None, "link {link}");
+        assert_eq!(mesh_of(robot, link, false).color, None, "link {link}");
     }
 }
 
@@ -316,7 +324,7 @@ fn collision_boxes_hold_every_collision_vertex_at_random_configurations() {
         let arm = shapes.arm_aabb(&poses).unwrap();
         for (i, link) in s.robot.links.iter().enumerate() {
             let aabb = boxes[i].expect("every link has a collision mesh");
-            let (_, vertices, ..) = mesh_of(&s.robot, i, false);
+            let vertices = &mesh_of(&s.robot, i, false).vertices;
             for v in vertices {
                 let local = Point3::new(v[0] as f64, v[1] as f64, v[2] as f64);
                 let world = (poses[i] * link.collisions[0].origin).transform_point(&local);
@@ -363,7 +371,7 @@ fn recording_shows_the_meshes_and_the_collision_view() {
     let chunks = recording_chunks(decode_file(&rrd));
     let s = mesh_arm();
     for (i, link) in s.robot.links.iter().enumerate() {
-        let (_, vertices, ..) = mesh_of(&s.robot, i, true);
+        let vertices = &mesh_of(&s.robot, i, true).vertices;
         let visual = format!("/world/robot/{}/visual_0", link.name);
         let positions: usize = chunks_of(&chunks, &visual)
             .flat_map(|c| c.iter_component::<Position3D>(Mesh3D::descriptor_vertex_positions().component))

@@ -215,17 +215,12 @@ fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> Reco
                 .with_fill_mode(solid),
         ),
         // The mesh file's own colour, else the URDF material's.
-        Geometry::Mesh {
-            ref vertices,
-            ref triangles,
-            color: own,
-            ..
-        } => stream.log_static(
+        Geometry::Mesh(ref mesh) => stream.log_static(
             path.clone(),
-            &Mesh3D::new(vertices.iter().copied())
-                .with_triangle_indices(triangles.iter().copied())
-                .with_vertex_normals(vertex_normals(vertices, triangles))
-                .with_albedo_factor(own.map_or(color, rgba).0),
+            &Mesh3D::new(mesh.vertices.iter().copied())
+                .with_triangle_indices(mesh.triangles.iter().copied())
+                .with_vertex_normals(vertex_normals(&mesh.vertices, &mesh.triangles))
+                .with_albedo_factor(mesh.color.map_or(color, rgba).0),
         ),
     }
 }

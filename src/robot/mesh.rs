@@ -10,25 +10,31 @@ use super::model::{Geometry, RobotModel};
 /// The largest mesh file mechlab reads [bytes] (64 MiB).
 pub const MAX_MESH_BYTES: u64 = 64 << 20;
 
-/// The triangles of a mesh file that share one colour, scaled, in the mesh's frame.
+/// Triangles of a mesh file (all, or those of one colour): vertices in the mesh's
+/// frame with the URDF's `scale` applied.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct MeshPart {
+pub struct TriangleMesh {
+    /// The file they were read from.
+    pub file: PathBuf,
     pub vertices: Vec<[f32; 3]>,
     pub triangles: Vec<[u32; 3]>,
     /// The file's own diffuse colour for these triangles (RGBA in 0..1), if it has one.
     pub color: Option<[f32; 4]>,
 }
 
-impl MeshPart {
+impl TriangleMesh {
     fn append(&mut self, vertices: &[[f32; 3]], triangles: &[[u32; 3]]) {
         let offset = self.vertices.len() as u32;
         self.vertices.extend_from_slice(vertices);
         self.triangles.extend(triangles.iter().map(|t| t.map(|i| i + offset)));
     }
 
-    /// All parts as one mesh without a colour.
-    pub fn merged(parts: &[MeshPart]) -> MeshPart {
-        let mut all = MeshPart::default();
+    /// All parts (of one file) as one mesh without a colour.
+    pub fn merged(parts: &[TriangleMesh]) -> TriangleMesh {
+        let mut all = TriangleMesh {
+            file: parts.first().map(|p| p.file.clone()).unwrap_or_default(),
+            ..TriangleMesh::default()
+        };
         for part in parts {
             all.append(&part.vertices, &part.triangles);
         }
@@ -75,7 +81,7 @@ fn catching_panics<T>(f: impl FnOnce() -> T) -> Option<T> {
 
 /// Loads a mesh file, scaled by `scale` per axis, as parts of one colour each
 /// (files without colours give one part). Every problem is a reason naming the file.
-pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<MeshPart>, String> {
+pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<TriangleMesh>, String> {
     if let Some(s) = scale.iter().find(|s| !s.is_finite() || **s == 0.0) {
         return Err(format!(
             "scale {scale:?} has the factor {s}; factors must be finite and not zero"
@@ -88,7 +94,7 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<MeshPart>, String> 
     let factor = scale.map(|s| s as f32);
     // A mirroring scale turns the triangles inside out; keep them facing outwards.
     let mirrored = scale.iter().filter(|s| **s < 0.0).count() % 2 == 1;
-    let mut parts: Vec<MeshPart> = Vec::new();
+    let mut parts: Vec<TriangleMesh> = Vec::new();
     for (k, mesh) in scene.meshes.iter().enumerate() {
         if mesh.faces.is_empty() {
             continue;
@@ -117,9 +123,10 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<MeshPart>, String> 
         match parts.iter_mut().find(|p| p.color == color) {
             Some(part) => part.append(&vertices, &triangles),
             None => {
-                let mut part = MeshPart {
+                let mut part = TriangleMesh {
+                    file: path.to_path_buf(),
                     color,
-                    ..MeshPart::default()
+                    ..TriangleMesh::default()
                 };
                 part.append(&vertices, &triangles);
                 parts.push(part);
@@ -139,7 +146,7 @@ pub fn mesh_files(robot: &RobotModel) -> Vec<PathBuf> {
         .iter()
         .flat_map(|link| link.visuals.iter().chain(&link.collisions))
         .filter_map(|shape| match &shape.geometry {
-            Geometry::Mesh { file, .. } => Some(file.clone()),
+            Geometry::Mesh(mesh) => Some(mesh.file.clone()),
             _ => None,
         })
         .collect();
@@ -159,7 +166,7 @@ mod tests {
     }
 
     /// The volume the triangles enclose, positive when they face outwards.
-    fn signed_volume(part: &MeshPart) -> f64 {
+    fn signed_volume(part: &TriangleMesh) -> f64 {
         let v = |i: u32| nalgebra::Vector3::from(part.vertices[i as usize].map(f64::from));
         part.triangles
             .iter()
@@ -170,8 +177,8 @@ mod tests {
     #[test]
     fn scaled_and_mirrored_meshes_keep_facing_outwards() {
         for file in ["cube.stl", "box.dae", "prism.obj"] {
-            let plain = MeshPart::merged(&load_mesh(&test_mesh(file), [1.0; 3]).unwrap());
-            let mirrored = MeshPart::merged(&load_mesh(&test_mesh(file), [-2.0, 1.0, 3.0]).unwrap());
+            let plain = TriangleMesh::merged(&load_mesh(&test_mesh(file), [1.0; 3]).unwrap());
+            let mirrored = TriangleMesh::merged(&load_mesh(&test_mesh(file), [-2.0, 1.0, 3.0]).unwrap());
             let volume = signed_volume(&plain);
             assert!(volume > 0.9, "{file}: {volume}");
             assert!((signed_volume(&mirrored) - 6.0 * volume).abs() < 1e-4, "{file}");

@@ -8,7 +8,7 @@ mod package;
 mod urdf;
 
 pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_target};
-pub use mesh::{MAX_MESH_BYTES, MeshPart, load_mesh, mesh_files};
+pub use mesh::{MAX_MESH_BYTES, TriangleMesh, load_mesh, mesh_files};
 pub use model::*;
 pub use package::{PackagePath, Unresolved, resolve};
 pub use urdf::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf, rotation_from_rpy};

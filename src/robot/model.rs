@@ -64,15 +64,9 @@ pub enum Geometry {
     Sphere {
         radius: f64,
     },
-    /// Triangles read from a mesh file: vertices in the shape's frame (which
-    /// [`Shape::origin`] places in the link frame), the URDF's `scale` applied,
-    /// and the file's own colour for them if it has one.
-    Mesh {
-        file: std::path::PathBuf,
-        vertices: Vec<[f32; 3]>,
-        triangles: Vec<[u32; 3]>,
-        color: Option<[f32; 4]>,
-    },
+    /// Triangles from a mesh file, in the shape's frame ([`Shape::origin`] places it), with
+    /// the URDF's `scale` applied and the file's own colour for them if it has one.
+    Mesh(super::mesh::TriangleMesh),
 }
 
 /// A rigid link: mass properties and shapes.

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::mesh::{MeshPart, load_mesh};
+use super::mesh::{TriangleMesh, load_mesh};
 use super::model::{Geometry, Inertial, Joint, Link, NJ, RobotModel, Shape};
 use super::package::{PackagePath, resolve};
 
@@ -654,17 +654,12 @@ fn shapes(
             let parts = load_mesh(&file, scale.as_ref().map_or([1.0; 3], |s| **s)).map_err(err)?;
             let parts = match element.kind {
                 ElementKind::Visual => parts,
-                ElementKind::Collision => vec![MeshPart::merged(&parts)],
+                ElementKind::Collision => vec![TriangleMesh::merged(&parts)],
             };
             return Ok(parts
                 .into_iter()
                 .map(|part| Shape {
-                    geometry: Geometry::Mesh {
-                        file: file.clone(),
-                        vertices: part.vertices,
-                        triangles: part.triangles,
-                        color: part.color,
-                    },
+                    geometry: Geometry::Mesh(part),
                     origin,
                     color,
                 })

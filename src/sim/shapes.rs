@@ -61,14 +61,13 @@ fn parry_shape(shape: &Shape) -> Result<(SharedShape, Isometry3<f64>), String> {
         Geometry::Capsule { radius, length } => (SharedShape::capsule_z(*length as f32 * 0.5, *radius as f32), none),
         Geometry::Sphere { radius } => (SharedShape::ball(*radius as f32), none),
         // The hull: what contact with a dynamic body can use; a flat mesh keeps its triangles.
-        Geometry::Mesh {
-            vertices, triangles, ..
-        } => {
-            let points: Vec<PVector> = vertices.iter().map(pvector).collect();
+        Geometry::Mesh(mesh) => {
+            let points: Vec<PVector> = mesh.vertices.iter().map(pvector).collect();
             match SharedShape::convex_hull(&points) {
                 Some(hull) => (hull, none),
                 None => {
-                    let proper: Vec<[u32; 3]> = triangles
+                    let proper: Vec<[u32; 3]> = mesh
+                        .triangles
                         .iter()
                         .copied()
                         .filter(|[a, b, c]| a != b && b != c && a != c)
@@ -159,14 +158,8 @@ mod tests {
             .join("tests/descriptions/packages/mechlab_test_meshes/meshes")
             .join(file);
         let parts = load_mesh(&path, scale).unwrap();
-        let part = crate::robot::MeshPart::merged(&parts);
         let shape = Shape {
-            geometry: Geometry::Mesh {
-                file: path,
-                vertices: part.vertices,
-                triangles: part.triangles,
-                color: None,
-            },
+            geometry: Geometry::Mesh(crate::robot::TriangleMesh::merged(&parts)),
             origin: Isometry3::identity(),
             color: None,
         };
