@@ -28,6 +28,7 @@ use crate::run::{Event, Observer, StepSample, Summary};
 use crate::scene::strategy_name;
 use crate::setup::Setup;
 use crate::sim::World;
+use crate::sim::shapes::ArmShapes;
 use plots::PlotBuffer;
 use scene::{Frame, FrameBuffer, HandlePath};
 
@@ -136,13 +137,13 @@ const FRAME_BATCH: usize = 128;
 impl<const N: usize> Recorder<N> {
     /// A recording of `setup`'s run into the file `path`, the 3D state at `rate_hz`.
     pub fn create(path: &Path, setup: &Setup<N>, rate_hz: f64) -> Result<Self, RecordError> {
-        let stream = builder(&setup.scene, rate_hz)?.save(path)?;
+        let stream = builder(setup, rate_hz)?.save(path)?;
         Ok(Recorder::new(stream, setup, rate_hz))
     }
 
     /// A recording kept in memory (for tests): the messages are in the returned storage.
     pub fn memory(setup: &Setup<N>, rate_hz: f64) -> Result<(Self, MemorySinkStorage), RecordError> {
-        let (stream, storage) = builder(&setup.scene, rate_hz)?.memory()?;
+        let (stream, storage) = builder(setup, rate_hz)?.memory()?;
         Ok((Recorder::new(stream, setup, rate_hz), storage))
     }
 
@@ -201,22 +202,38 @@ pub fn check_rate(rate_hz: f64) -> Result<(), RecordError> {
     }
 }
 
-fn builder(scene: &crate::scene::Scene, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
+fn builder<const N: usize>(setup: &Setup<N>, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
     check_rate(rate_hz)?;
+    let scene = &setup.scene;
     Ok(RecordingStreamBuilder::new("mechlab")
         .enabled(true)
         .recording_name(format!("{} ({})", scene.name, strategy_name(scene.controller.strategy)))
-        .with_blueprint(blueprint()))
+        .with_blueprint(blueprint(&setup.robot)))
 }
 
-/// The layout: the 3D view and the events on the left, the plots on the right, time at the end.
-fn blueprint() -> Blueprint {
+/// The layout: the 3D views (the arm as it looks, and its collision shapes) and
+/// the events on the left, the plots on the right, time at the end.
+fn blueprint<const N: usize>(robot: &RobotModel<N>) -> Blueprint {
     let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
-    let left = Vertical::new([
-        Spatial3DView::new("arm and mechanism").with_origin("/world").into(),
-        TextLogView::new("events").with_origin(EVENTS).into(),
-    ])
-    .with_row_shares([5.0, 1.0]);
+    let (visuals, collisions) = scene::shape_entities(robot);
+    let world_without = |hidden: &[rerun::EntityPath]| {
+        let rules = hidden.iter().map(|path| format!("- {path}"));
+        std::iter::once("+ /world/**".to_string())
+            .chain(rules)
+            .collect::<Vec<_>>()
+    };
+    let views = Tabs::new([
+        Spatial3DView::new("arm and mechanism")
+            .with_origin("/world")
+            .with_contents(world_without(&collisions))
+            .into(),
+        Spatial3DView::new("collision shapes")
+            .with_origin("/world")
+            .with_contents(world_without(&visuals))
+            .into(),
+    ]);
+    let left = Vertical::new([views.into(), TextLogView::new("events").with_origin(EVENTS).into()])
+        .with_row_shares([5.0, 1.0]);
     let joints = Tabs::new([
         plot("q [rad]", "/plots/q"),
         plot("q_v [rad]", "/plots/q_v"),
@@ -244,7 +261,8 @@ fn blueprint() -> Blueprint {
 impl<const N: usize> Observer<N> for Recorder<N> {
     fn start(&mut self, setup: &Setup<N>, world: &World<N>) -> std::io::Result<()> {
         let stream = open(&self.stream)?;
-        scene::log_static(stream, &setup.robot, &setup.scene.mechanism, world).map_err(io_error)?;
+        let collision = ArmShapes::new(&setup.robot).map_err(io_error)?;
+        scene::log_static(stream, &setup.robot, &collision, &setup.scene.mechanism, world).map_err(io_error)?;
         self.handle_path.extend(world.mechanism_state().handle);
         self.pending = Some((0, Frame::capture(world, &self.robot, None)));
         self.record_pending_frame()

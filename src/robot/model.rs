@@ -48,13 +48,26 @@ pub struct Shape {
     pub color: Option<[f32; 4]>,
 }
 
-/// The primitive geometries mechlab understands.
+/// The geometries mechlab understands.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Geometry {
-    Box { size: Vector3<f64> },
-    Cylinder { radius: f64, length: f64 },
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Box {
+        size: Vector3<f64>,
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// Triangles from a mesh file, in the shape's frame ([`Shape::origin`] places it), with
+    /// the URDF's `scale` applied and the file's own colour for them if it has one.
+    Mesh(super::mesh::TriangleMesh),
 }
 
 /// A rigid link: mass properties and shapes.
@@ -74,6 +87,7 @@ pub struct Joint {
     pub name: String,
     pub origin: Isometry3<f64>,
     pub axis: Unit<Vector3<f64>>,
+    /// Position limits [rad]; a continuous joint (no limits) has lower = -inf and upper = +inf.
     pub lower: f64,
     pub upper: f64,
     /// Velocity limit [rad/s].

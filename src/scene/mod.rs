@@ -52,6 +52,8 @@ pub enum UrdfSource {
     Bundled,
     /// A file, resolved against the scene's folder.
     File(PathBuf),
+    /// A `package://NAME/PATH` URI, found on the package search path (see `robot.package_path`).
+    Package(String),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +67,8 @@ pub struct RobotSettings {
     pub stiffness: Vec<f64>,
     pub damping_ratio: f64,
     pub tcp_link: String,
+    /// `robot.package_path`: folders for `package://` meshes, resolved against the scene's folder.
+    pub package_path: Vec<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -316,6 +320,7 @@ impl Scene {
                     "stiffness",
                     "damping_ratio",
                     "tcp_link",
+                    "package_path",
                 ],
             )?,
         )?;
@@ -485,10 +490,12 @@ fn read_sim(s: &Section) -> Result<SimSettings, InputError> {
 }
 
 fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
+    let scene_dir = path.parent().unwrap_or(Path::new(""));
     let urdf = match s.string("urdf")? {
         None => UrdfSource::Bundled,
         Some(file) if file.trim().is_empty() => return Err(s.error("urdf", "must name a file")),
-        Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
+        Some(uri) if uri.starts_with("package://") => UrdfSource::Package(uri),
+        Some(file) => UrdfSource::File(scene_dir.join(file)),
     };
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
     let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
@@ -506,6 +513,18 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         return Err(s.error("damping_ratio", format!("{damping_ratio} is above 10")));
     }
     let tcp_link = s.string("tcp_link")?.unwrap_or_else(|| "tcp".to_string());
+    let package_path: Vec<PathBuf> = s
+        .strings("package_path")?
+        .unwrap_or_default()
+        .iter()
+        .map(|folder| scene_dir.join(folder))
+        .collect();
+    if let Some((i, folder)) = package_path.iter().enumerate().find(|(_, f)| !f.is_dir()) {
+        return Err(s.error(
+            "package_path",
+            format!("element {i}: {} is not a folder", folder.display()),
+        ));
+    }
     Ok(RobotSettings {
         urdf,
         base_position,
@@ -514,6 +533,7 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         stiffness,
         damping_ratio,
         tcp_link,
+        package_path,
     })
 }
 

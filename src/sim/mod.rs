@@ -6,6 +6,8 @@
 //!
 //! Rapier works in f32 with glam types; everything here converts at the boundary.
 
+pub mod shapes;
+
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 

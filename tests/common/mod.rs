@@ -20,7 +20,21 @@ use rerun::{Scalars, StoreKind, TextLog};
 
 /// Runs the `mechlab` binary: (exit code, stdout, stderr).
 pub fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    mechlab_with_env(args, &[])
+}
+
+/// Runs the `mechlab` binary with environment variables set (`Some`) or removed
+/// (`None`) for that process only.
+pub fn mechlab_with_env(args: &[&str], env: &[(&str, Option<&str>)]) -> (i32, String, String) {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_mechlab"));
+    command.args(args);
+    for (name, value) in env {
+        match value {
+            Some(value) => command.env(name, value),
+            None => command.env_remove(name),
+        };
+    }
+    let out = command.output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
