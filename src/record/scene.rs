@@ -235,21 +235,25 @@ fn log_mechanism(stream: &RecordingStream, mechanism: &Mechanism, world: &World)
         }
     };
     stream.log_static(
-        MECHANISM_FRAME,
-        &cabinet.archetype(FIXED_FRAME_COLOR, FillMode::MajorWireframe),
-    )?;
-    stream.log_static(
         MECHANISM_AXIS,
         &LineStrips3D::new([line.map(|p| f32x3(&p))])
             .with_colors([FIXED_FRAME_COLOR])
             .with_radii([LINE_RADIUS]),
     )?;
-    stream.log_static(
-        MECHANISM_PART,
-        &part
-            .in_frame(&body)
-            .archetype(MOVING_PART_COLOR, FillMode::TransparentFillMajorWireframe),
-    )?;
+    if mechanism.links.is_empty() {
+        stream.log_static(
+            MECHANISM_FRAME,
+            &cabinet.archetype(FIXED_FRAME_COLOR, FillMode::MajorWireframe),
+        )?;
+        stream.log_static(
+            MECHANISM_PART,
+            &part
+                .in_frame(&body)
+                .archetype(MOVING_PART_COLOR, FillMode::TransparentFillMajorWireframe),
+        )?;
+    } else {
+        log_object_links(stream, mechanism, &body)?;
+    }
     let handle_in_body = body.inverse_transform_point(&handle.into()).coords;
     stream.log_static(
         HANDLE,
@@ -257,6 +261,31 @@ fn log_mechanism(stream: &RecordingStream, mechanism: &Mechanism, world: &World)
             .with_colors([HANDLE_COLOR])
             .with_fill_mode(FillMode::Solid),
     )
+}
+
+/// The links of an object from URDF: the moving ones under the moving part (in the
+/// frame `body` of the moving part when closed), the others under the fixed frame.
+fn log_object_links(stream: &RecordingStream, mechanism: &Mechanism, body: &Isometry3<f64>) -> RecordingStreamResult<()> {
+    for link in &mechanism.links {
+        let (parent, frame) = if link.moving {
+            (MECHANISM_PART, body.inverse())
+        } else {
+            (MECHANISM_FRAME, Isometry3::identity())
+        };
+        let link_path = EntityPath::from(parent).join(&EntityPath::from_single_string(link.name.as_str()));
+        for (k, shape) in link.visuals.iter().enumerate() {
+            let placed = Shape {
+                origin: frame * shape.origin,
+                ..shape.clone()
+            };
+            log_shape(
+                stream,
+                &link_path.join(&EntityPath::from(format!("visual_{k}").as_str())),
+                &placed,
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The arrows at the tool point: entity, colour and radius (in the order of [`Frame::arrows`]).

@@ -3,7 +3,7 @@
 
 mod ik;
 mod model;
-mod urdf;
+pub(crate) mod urdf;
 
 pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_target};
 pub use model::*;

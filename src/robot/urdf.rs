@@ -27,7 +27,7 @@ pub struct UrdfProblem {
     pub reason: String,
 }
 
-fn problem(key: UrdfKey, reason: impl Into<String>) -> UrdfProblem {
+pub(crate) fn problem(key: UrdfKey, reason: impl Into<String>) -> UrdfProblem {
     UrdfProblem {
         key,
         reason: reason.into(),
@@ -39,14 +39,14 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])
 }
 
-fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
         rotation_from_rpy(*p.rpy),
     )
 }
 
-fn all_finite(values: &[f64]) -> bool {
+pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
@@ -283,7 +283,7 @@ fn revolute_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Join
 }
 
 /// A link's inertial expressed in the frame of its rigid body.
-fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
+pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
     let i = &link.inertial;
     let err = |reason: String| problem(UrdfKey::File, format!("link '{}' <inertial>: {reason}", link.name));
     let m = i.mass.value;
@@ -321,7 +321,7 @@ fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertia
 }
 
 /// Two rigidly joined mass distributions as one (parallel-axis theorem).
-fn combine(a: &Inertial, b: &Inertial) -> Inertial {
+pub(crate) fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     let mass = a.mass + b.mass;
     if mass <= 0.0 {
         return Inertial::massless();
@@ -338,7 +338,7 @@ fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     }
 }
 
-fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
+pub(crate) fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
     material.color.as_ref().map(|c| *c.rgba).or_else(|| {
         urdf.materials
             .iter()
@@ -348,7 +348,7 @@ fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option
     })
 }
 
-fn shape(
+pub(crate) fn shape(
     link: &str,
     geometry: &urdf_rs::Geometry,
     origin: Isometry3<f64>,

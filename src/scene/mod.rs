@@ -2,17 +2,18 @@
 //! validation into an immutable [`Scene`]. Every problem is an [`InputError`]
 //! naming the file, the dotted key and the reason.
 
+mod object;
 mod reader;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Unit, Vector3};
+use nalgebra::{Matrix3, Unit, Vector3};
 use toml::{Table, Value};
 
 use crate::control::estimator::EstimatorKind;
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use crate::error::InputError;
-use crate::robot::{JointVector, NJ};
+use crate::robot::{JointVector, NJ, Shape};
 use reader::{Section, dotted};
 
 /// The bundled KUKA LWR 4+ description, used when a scene names no URDF.
@@ -105,15 +106,44 @@ pub struct Mechanism {
     pub mass: f64,
     /// Revolute: inertia about the hinge [kg m^2].
     pub inertia: f64,
+    /// Centre of mass of the moving part when closed, world frame.
+    pub com: Vector3<f64>,
+    /// Inertia tensor of the moving part about its centre of mass when closed, world axes [kg m^2].
+    pub inertia_tensor: Matrix3<f64>,
     /// Travel from closed [m or rad]; 0 is closed.
     pub range: [f64; 2],
     pub friction: f64,
     pub damping: f64,
     pub spring: f64,
     pub latch: Option<Latch>,
+    /// The links of an object from URDF with their visual shapes (world frame, closed);
+    /// empty for a mechanism given by the v1 keys.
+    pub links: Vec<ObjectLink>,
+}
+
+/// One link of an articulated object, for drawing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectLink {
+    pub name: String,
+    /// Whether it moves with the opening joint (else it is part of the fixed frame).
+    pub moving: bool,
+    /// Visual shapes, world frame with the mechanism closed.
+    pub visuals: Vec<Shape>,
 }
 
 impl Mechanism {
+    /// The origin of the moving part's frame: the handle (prismatic) or the point of
+    /// the hinge axis closest to the handle (revolute).
+    pub fn body_origin(&self) -> Vector3<f64> {
+        match self.kind {
+            MechanismKind::Prismatic => self.handle,
+            MechanismKind::Revolute { hinge } => {
+                let a = self.axis.into_inner();
+                hinge + a * a.dot(&(self.handle - hinge))
+            }
+        }
+    }
+
     /// Distance of the handle from the hinge axis (revolute), zero for prismatic.
     pub fn handle_radius(&self) -> f64 {
         match self.kind {
@@ -315,10 +345,25 @@ impl Scene {
         let mechanism_section = sub(
             "mechanism",
             &[
-                "kind", "axis", "hinge", "handle", "mass", "inertia", "range", "friction", "damping", "spring", "latch",
+                "kind",
+                "axis",
+                "hinge",
+                "handle",
+                "mass",
+                "inertia",
+                "range",
+                "friction",
+                "damping",
+                "spring",
+                "latch",
+                "urdf",
+                "joint",
+                "base_position",
+                "base_rpy",
+                "handle_link",
             ],
         )?;
-        let mechanism = read_mechanism(&mechanism_section)?;
+        let mechanism = read_mechanism(path, &mechanism_section)?;
         let grasp = read_grasp(
             &sub(
                 "grasp",
@@ -516,7 +561,23 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
     })
 }
 
-fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
+/// The `[mechanism]` table: the v1 keys, or an articulated object from URDF
+/// (`mechanism.urdf`, see [`object`]).
+fn read_mechanism(path: &Path, s: &Section) -> Result<Mechanism, InputError> {
+    let mut mechanism = if s.table().contains_key("urdf") {
+        object::read_object(path, s)?
+    } else {
+        read_v1_mechanism(s)?
+    };
+    mechanism.latch = read_latch(s, mechanism.range)?;
+    Ok(mechanism)
+}
+
+/// A mechanism given by the v1 keys (kind, axis, hinge, handle, mass, inertia, range).
+fn read_v1_mechanism(s: &Section) -> Result<Mechanism, InputError> {
+    if let Some(key) = object::OBJECT_KEYS.iter().find(|k| s.table().contains_key(**k)) {
+        return Err(s.error(key, "applies only to a mechanism from URDF (mechanism.urdf)"));
+    }
     let kind = s.required("kind", s.choice("kind", &[("prismatic", false), ("revolute", true)])?)?;
     let axis = s.required("axis", s.direction("axis")?)?;
     let hinge = s.vector3("hinge")?;
@@ -529,41 +590,27 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
     } else {
         MechanismKind::Prismatic
     };
-    let range = s.required("range", s.fixed_numbers("range", 2)?)?;
-    let range = [range[0], range[1]];
-    if range[0] >= range[1] {
-        return Err(s.error("range", format!("[{}, {}] is reversed or empty", range[0], range[1])));
-    }
-    if range[0] > 0.0 || range[1] <= 0.0 {
-        return Err(s.error(
-            "range",
-            "must contain the closed position 0 with room to open (lower <= 0 < upper)",
-        ));
-    }
+    let revolute = matches!(kind, MechanismKind::Revolute { .. });
+    let range = s.required("range", read_range(s, revolute)?)?;
+    // A drawer's mass sits at the handle with a small spherical inertia.
     let mut mechanism = Mechanism {
         kind,
         axis,
         handle,
         mass,
         inertia: 0.0,
+        com: handle,
+        inertia_tensor: Matrix3::identity() * (mass * 0.01),
         range,
         friction: s.non_negative("friction")?.unwrap_or(0.0),
         damping: s.non_negative("damping")?.unwrap_or(0.0),
         spring: s.non_negative("spring")?.unwrap_or(0.0),
         latch: None,
+        links: Vec::new(),
     };
     let inertia = s.non_negative("inertia")?.unwrap_or(0.0);
-    if let MechanismKind::Revolute { .. } = kind {
-        if range[1] - range[0] > std::f64::consts::TAU {
-            return Err(s.error("range", "a revolute range may span at most one turn (2 pi rad)"));
-        }
-        let r = mechanism.handle_radius();
-        if r < 0.02 {
-            return Err(s.error(
-                "handle",
-                format!("lies {r:.3} m from the hinge axis; it must be at least 0.02 m away"),
-            ));
-        }
+    if revolute {
+        let r = check_handle_radius(s, &mechanism)?;
         // The door's centre of mass lies halfway between hinge and handle.
         let minimum = mass * r * r / 4.0;
         mechanism.inertia = if inertia == 0.0 { mass * r * r / 3.0 } else { inertia };
@@ -575,21 +622,67 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
                 ),
             ));
         }
+        let pivot = mechanism.body_origin();
+        let lever = (handle - pivot) * 0.5;
+        mechanism.com = pivot + lever;
+        mechanism.inertia_tensor = Matrix3::identity() * (mechanism.inertia - mass * lever.norm_squared()).max(1e-6);
     } else if inertia != 0.0 {
         return Err(s.error("inertia", "applies to revolute mechanisms only"));
     }
-    if let Some(latch) = s.section("latch", &["release", "engage"])? {
-        let release = latch.required("release", latch.positive("release")?)?;
-        let engage = latch.required("engage", latch.positive("engage")?)?;
-        if engage >= range[1] {
-            return Err(latch.error(
-                "engage",
-                format!("{engage} must be less than the range end {}", range[1]),
-            ));
-        }
-        mechanism.latch = Some(Latch { release, engage });
-    }
     Ok(mechanism)
+}
+
+/// The `range` key, if given: the travel from closed.
+fn read_range(s: &Section, revolute: bool) -> Result<Option<[f64; 2]>, InputError> {
+    let Some(range) = s.fixed_numbers("range", 2)? else {
+        return Ok(None);
+    };
+    let range = [range[0], range[1]];
+    match range_problem(range, revolute) {
+        Some(reason) => Err(s.error("range", reason)),
+        None => Ok(Some(range)),
+    }
+}
+
+/// Why `range` cannot be a mechanism's travel from closed, if it cannot.
+fn range_problem(range: [f64; 2], revolute: bool) -> Option<String> {
+    if range[0] >= range[1] {
+        Some(format!("[{}, {}] is reversed or empty", range[0], range[1]))
+    } else if range[0] > 0.0 || range[1] <= 0.0 {
+        Some("must contain the closed position 0 with room to open (lower <= 0 < upper)".into())
+    } else if revolute && range[1] - range[0] > std::f64::consts::TAU {
+        Some("a revolute range may span at most one turn (2 pi rad)".into())
+    } else {
+        None
+    }
+}
+
+/// The handle's distance from the hinge axis of a revolute mechanism, refused below 0.02 m.
+fn check_handle_radius(s: &Section, mechanism: &Mechanism) -> Result<f64, InputError> {
+    let r = mechanism.handle_radius();
+    if r < 0.02 {
+        return Err(s.error(
+            "handle",
+            format!("lies {r:.3} m from the hinge axis; it must be at least 0.02 m away"),
+        ));
+    }
+    Ok(r)
+}
+
+/// The `[mechanism.latch]` table, if given.
+fn read_latch(s: &Section, range: [f64; 2]) -> Result<Option<Latch>, InputError> {
+    let Some(latch) = s.section("latch", &["release", "engage"])? else {
+        return Ok(None);
+    };
+    let release = latch.required("release", latch.positive("release")?)?;
+    let engage = latch.required("engage", latch.positive("engage")?)?;
+    if engage >= range[1] {
+        return Err(latch.error(
+            "engage",
+            format!("{engage} must be less than the range end {}", range[1]),
+        ));
+    }
+    Ok(Some(Latch { release, engage }))
 }
 
 fn read_grasp(s: &Section, mechanism: &Mechanism) -> Result<Grasp, InputError> {

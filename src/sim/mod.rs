@@ -11,7 +11,7 @@ use rapier3d::prelude::*;
 
 use crate::control::Measurement;
 use crate::robot::{JointVector, NJ, forward_kinematics};
-use crate::scene::{GraspKind, Latch, MechanismKind};
+use crate::scene::{GraspKind, Latch, Mechanism, MechanismKind};
 use crate::setup::Setup;
 
 type RVector = rapier3d::math::Vector;
@@ -99,6 +99,56 @@ pub struct World {
     joint_rates: JointVector,
 }
 
+
+/// The mechanism: a fixed frame and the moving part on one joint, with its limits,
+/// friction, damping and spring. The moving body's frame sits at
+/// [`Mechanism::body_origin`] with world axes; it carries the moving part's full
+/// mass properties; the joint moves along or about `axis` through that origin.
+fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint {
+    let origin = m.body_origin();
+    let align = x_onto(&m.axis);
+    let (mask, axis, coordinate, hinge) = match m.kind {
+        MechanismKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0, None),
+        MechanismKind::Revolute { .. } => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3, Some(origin)),
+    };
+    let frame = physics.insert_body(RigidBodyBuilder::fixed());
+    let body = physics.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(to_rvector(&origin))
+            .additional_mass_properties(MassProperties::with_inertia_matrix(
+                to_rvector(&(m.com - origin)),
+                m.mass as f32,
+                to_rmatrix(&m.inertia_tensor),
+            ))
+            .can_sleep(false),
+    );
+    let data = GenericJointBuilder::new(mask)
+        .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
+        .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
+        .limits(axis, [m.range[0] as f32, m.range[1] as f32])
+        .contacts_enabled(false);
+    let joint = physics
+        .insert_multibody_joint(frame, body, data)
+        .expect("the mechanism joint has no loop");
+    let (mb, link_id) = physics.multibody_joints.get_mut(joint).expect("mechanism");
+    mb.forward_kinematics(&physics.bodies, true);
+    let dof = mb.link(link_id).expect("link").assembly_id();
+    mb.damping_mut().fill(0.0);
+    mb.damping_mut()[dof] = m.damping as f32;
+    mb.frictions_mut()[dof] = m.friction as f32;
+    if let Some(link) = mb.link_mut(link_id) {
+        link.joint.set_spring(coordinate, m.spring as f32, 0.0);
+    }
+    MechanismJoint {
+        handle: joint,
+        body,
+        coordinate,
+        handle_local: m.handle - origin,
+        axis: m.axis.into_inner(),
+        hinge,
+    }
+}
+
 impl World {
     /// Builds the world of a set-up scene with the arm at its start pose and the grasp closed.
     pub fn new(setup: &Setup) -> World {
@@ -163,66 +213,11 @@ impl World {
             arm.update_rigid_bodies(&mut physics.bodies, true);
         }
 
-        // The mechanism: a fixed frame and the moving part on one joint.
+        // The mechanism.
         let m = &scene.mechanism;
-        let align = x_onto(&m.axis);
-        let (origin, com, inertia, mask, axis, coordinate, hinge) = match m.kind {
-            MechanismKind::Prismatic => (
-                m.handle,
-                Vector3::zeros(),
-                m.mass * 0.01,
-                JointAxesMask::LOCKED_PRISMATIC_AXES,
-                JointAxis::LinX,
-                0,
-                None,
-            ),
-            MechanismKind::Revolute { hinge } => {
-                // Closest point of the hinge line to the handle; the centre of mass lies halfway.
-                let a = m.axis.into_inner();
-                let on_axis = hinge + a * a.dot(&(m.handle - hinge));
-                let com = (m.handle - on_axis) * 0.5;
-                let about_com = (m.inertia - m.mass * com.norm_squared()).max(1e-6);
-                (
-                    on_axis,
-                    com,
-                    about_com,
-                    JointAxesMask::LOCKED_REVOLUTE_AXES,
-                    JointAxis::AngX,
-                    3,
-                    Some(on_axis),
-                )
-            }
-        };
-        let frame = physics.insert_body(RigidBodyBuilder::fixed());
-        let body = physics.insert_body(
-            RigidBodyBuilder::dynamic()
-                .translation(to_rvector(&origin))
-                .additional_mass_properties(MassProperties::new(
-                    to_rvector(&com),
-                    m.mass as f32,
-                    RVector::splat(inertia as f32),
-                ))
-                .can_sleep(false),
-        );
-        let data = GenericJointBuilder::new(mask)
-            .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
-            .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
-            .limits(axis, [m.range[0] as f32, m.range[1] as f32])
-            .contacts_enabled(false);
-        let mechanism_joint = physics
-            .insert_multibody_joint(frame, body, data)
-            .expect("the mechanism joint has no loop");
-        {
-            let (mb, link_id) = physics.multibody_joints.get_mut(mechanism_joint).expect("mechanism");
-            mb.forward_kinematics(&physics.bodies, true);
-            let dof = mb.link(link_id).expect("link").assembly_id();
-            mb.damping_mut().fill(0.0);
-            mb.damping_mut()[dof] = m.damping as f32;
-            mb.frictions_mut()[dof] = m.friction as f32;
-            if let Some(link) = mb.link_mut(link_id) {
-                link.joint.set_spring(coordinate, m.spring as f32, 0.0);
-            }
-        }
+        let mechanism = build_mechanism(&mut physics, m);
+        let origin = m.body_origin();
+        let body = mechanism.body;
 
         // The grasp: tool point to handle, satisfied at the start.
         let tcp = poses.tcp;
@@ -276,14 +271,7 @@ impl World {
             links,
             joints,
             joint_axes,
-            mechanism: MechanismJoint {
-                handle: mechanism_joint,
-                body,
-                coordinate,
-                handle_local: m.handle - origin,
-                axis: m.axis.into_inner(),
-                hinge,
-            },
+            mechanism,
             latch: m.latch,
             grasp,
             compliant_grasp,

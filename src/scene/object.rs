@@ -1,0 +1,393 @@
+//! Mechanisms from articulated-object URDFs (PartNet-Mobility / SAPIEN style).
+//!
+//! One joint of the object opens (`mechanism.joint`); every other movable joint is
+//! held at 0, or at its lower limit when 0 lies outside its limits. The moving part
+//! is every link below the opening joint (through fixed and held joints alike) as
+//! one rigid body with the combined mass properties of the URDF. The URDF joint
+//! value 0 is "closed"; a joint whose limits lie at or below 0 opens towards
+//! negative values and is flipped, so that opening is positive.
+
+use std::collections::{HashMap, HashSet};
+use std::io::Read;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use urdf_rs::JointType;
+
+use super::reader::Section;
+use super::{Mechanism, MechanismKind, ObjectLink, check_handle_radius, range_problem, read_range};
+use crate::error::InputError;
+use crate::robot::urdf::{all_finite, combine, link_inertial, material_color, pose, shape};
+use crate::robot::{Inertial, rotation_from_rpy};
+
+/// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
+pub const MAX_URDF_BYTES: u64 = 4 << 20;
+
+/// The v1 keys whose values an object's URDF gives instead.
+const FROM_URDF: [&str; 5] = ["kind", "axis", "hinge", "mass", "inertia"];
+
+/// The keys, besides `urdf`, that only a mechanism from URDF has.
+pub(super) const OBJECT_KEYS: [&str; 4] = ["joint", "base_position", "base_rpy", "handle_link"];
+
+/// Reads `[mechanism]` with `urdf` given; `scene` is the scene file's path.
+pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputError> {
+    if let Some(key) = FROM_URDF.iter().find(|k| s.table().contains_key(**k)) {
+        return Err(s.error(
+            key,
+            "comes from the URDF when mechanism.urdf is given; remove it",
+        ));
+    }
+    let file = s.required("urdf", s.string("urdf")?)?;
+    if file.trim().is_empty() {
+        return Err(s.error("urdf", "must name a file"));
+    }
+    let path = scene.parent().unwrap_or(Path::new("")).join(&file);
+    let joint_name = s.required("joint", s.string("joint")?)?;
+    let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
+    let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
+    let handle_point = s.required("handle", s.vector3("handle")?)?;
+    let handle_link = s.string("handle_link")?;
+
+    let urdf = read_urdf(&path).map_err(|reason| s.error("urdf", reason))?;
+    let file = path.display();
+    let tree = Tree::new(&urdf).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    let joint = urdf.joints.iter().find(|j| j.name == joint_name).ok_or_else(|| {
+        let names: Vec<String> = urdf
+            .joints
+            .iter()
+            .map(|j| format!("{} ({})", j.name, type_name(&j.joint_type)))
+            .collect();
+        s.error(
+            "joint",
+            format!("{file}: no <joint name=\"{joint_name}\">; its joints: {}", names.join(", ")),
+        )
+    })?;
+    let element = format!("<joint name=\"{joint_name}\">");
+    let revolute = match joint.joint_type {
+        JointType::Prismatic => false,
+        JointType::Revolute | JointType::Continuous => true,
+        ref other => {
+            return Err(s.error(
+                "joint",
+                format!(
+                    "{file}: {element} is {}; a mechanism opens a prismatic, revolute or continuous joint",
+                    type_name(other)
+                ),
+            ));
+        }
+    };
+
+    // Every link where it is with the object closed.
+    let base = Isometry3::from_parts(
+        Translation3::from(base_position),
+        rotation_from_rpy([rpy.x, rpy.y, rpy.z]),
+    );
+    let poses = tree.poses(base, |j| if j.name == joint_name { 0.0 } else { held_position(j) });
+    let moving = tree.subtree(joint);
+    let joint_frame = poses[joint.parent.link.as_str()] * pose(&joint.origin);
+
+    // Opening is positive: a joint whose limits lie at or below 0 is turned round.
+    let limits = (joint.joint_type != JointType::Continuous).then_some([joint.limit.lower, joint.limit.upper]);
+    let flipped = limits.is_some_and(|[_, upper]| upper <= 0.0);
+    let direction = joint_frame.rotation * Vector3::from(*joint.axis.xyz);
+    let axis = Unit::new_normalize(if flipped { -direction } else { direction });
+    let range = match read_range(s, revolute)? {
+        Some(range) => range,
+        None => {
+            let Some([lower, upper]) = limits else {
+                return Err(s.error(
+                    "range",
+                    format!("{file}: {element} is continuous, without limits: give the travel to open"),
+                ));
+            };
+            let range = if flipped { [-upper, -lower] } else { [lower, upper] };
+            if let Some(reason) = range_problem(range, revolute) {
+                return Err(s.error(
+                    "joint",
+                    format!(
+                        "{file}: {element} <limit lower=\"{lower}\" upper=\"{upper}\">: as travel from the closed position 0 (opening positive) {range:?}: {reason}; or set mechanism.range"
+                    ),
+                ));
+            }
+            range
+        }
+    };
+
+    let inertial = moving_inertial(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    if inertial.mass <= 0.0 {
+        let mut names: Vec<&str> = moving.iter().copied().collect();
+        names.sort_unstable();
+        return Err(s.error(
+            "joint",
+            format!(
+                "{file}: the links {element} moves ({}) have no mass; give them an <inertial>",
+                names.join(", ")
+            ),
+        ));
+    }
+
+    let handle_link = handle_link.unwrap_or_else(|| joint.child.link.clone());
+    let Some(handle_frame) = poses.get(handle_link.as_str()) else {
+        return Err(s.error("handle_link", format!("{file}: no <link name=\"{handle_link}\">")));
+    };
+    if !moving.contains(handle_link.as_str()) {
+        let mut names: Vec<&str> = moving.iter().copied().collect();
+        names.sort_unstable();
+        return Err(s.error(
+            "handle_link",
+            format!(
+                "{file}: <link name=\"{handle_link}\"> does not move with {element}; the links it moves: {}",
+                names.join(", ")
+            ),
+        ));
+    }
+    let handle = handle_frame.transform_point(&handle_point.into()).coords;
+
+    let dynamics = joint.dynamics.clone().unwrap_or_default();
+    if !all_finite(&[dynamics.damping, dynamics.friction]) || dynamics.damping < 0.0 || dynamics.friction < 0.0 {
+        return Err(s.error(
+            "joint",
+            format!(
+                "{file}: {element} <dynamics damping=\"{}\" friction=\"{}\">: must be finite and not negative",
+                dynamics.damping, dynamics.friction
+            ),
+        ));
+    }
+    let links = object_links(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    let kind = if revolute {
+        MechanismKind::Revolute {
+            hinge: joint_frame.translation.vector,
+        }
+    } else {
+        MechanismKind::Prismatic
+    };
+    let mut mechanism = Mechanism {
+        kind,
+        axis,
+        handle,
+        mass: inertial.mass,
+        inertia: 0.0,
+        com: inertial.com,
+        inertia_tensor: inertial.inertia,
+        range,
+        friction: s.non_negative("friction")?.unwrap_or(dynamics.friction),
+        damping: s.non_negative("damping")?.unwrap_or(dynamics.damping),
+        spring: s.non_negative("spring")?.unwrap_or(0.0),
+        latch: None,
+        links,
+    };
+    if revolute {
+        check_handle_radius(s, &mechanism)?;
+        let r = inertial.com - mechanism.body_origin();
+        let about_pivot = inertial.inertia + inertial.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+        mechanism.inertia = axis.dot(&(about_pivot * axis.into_inner()));
+    }
+    Ok(mechanism)
+}
+
+/// Reads and parses an object URDF of at most [`MAX_URDF_BYTES`].
+fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, String> {
+    let cannot = |e: std::io::Error| format!("cannot read {}: {e}", path.display());
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .map_err(cannot)?
+        .take(MAX_URDF_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(cannot)?;
+    if text.len() as u64 > MAX_URDF_BYTES {
+        return Err(format!(
+            "{} is larger than {} MiB, more than an object description needs",
+            path.display(),
+            MAX_URDF_BYTES >> 20
+        ));
+    }
+    urdf_rs::read_from_string(&text).map_err(|e| format!("{} is not valid URDF: {e}", path.display()))
+}
+
+fn type_name(joint_type: &JointType) -> String {
+    format!("{joint_type:?}").to_lowercase()
+}
+
+/// Where a joint that does not open is held: at 0, or at its lower limit when 0 is outside its limits.
+fn held_position(joint: &urdf_rs::Joint) -> f64 {
+    let limit = &joint.limit;
+    match joint.joint_type {
+        JointType::Revolute | JointType::Prismatic if !(limit.lower..=limit.upper).contains(&0.0) => limit.lower,
+        _ => 0.0,
+    }
+}
+
+/// The motion of a joint at position `q`, in its frame.
+fn joint_motion(joint: &urdf_rs::Joint, q: f64) -> Isometry3<f64> {
+    let axis = Unit::new_normalize(Vector3::from(*joint.axis.xyz));
+    match joint.joint_type {
+        JointType::Revolute | JointType::Continuous => {
+            Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&axis, q))
+        }
+        JointType::Prismatic => Isometry3::translation(axis.x * q, axis.y * q, axis.z * q),
+        _ => Isometry3::identity(),
+    }
+}
+
+fn finite_pose(p: &urdf_rs::Pose) -> bool {
+    all_finite(&*p.xyz) && all_finite(&*p.rpy)
+}
+
+/// The kinematic tree of an object's URDF: one root, each other link with one parent joint.
+struct Tree<'a> {
+    /// Link names, parents before children.
+    order: Vec<&'a str>,
+    parent: HashMap<&'a str, &'a urdf_rs::Joint>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(urdf: &'a urdf_rs::Robot) -> Result<Self, String> {
+        let mut names = HashSet::new();
+        for link in &urdf.links {
+            if !names.insert(link.name.as_str()) {
+                return Err(format!("two links are named '{}'", link.name));
+            }
+        }
+        let mut parent = HashMap::new();
+        let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
+        for joint in &urdf.joints {
+            let element = format!("<joint name=\"{}\">", joint.name);
+            for link in [&joint.parent.link, &joint.child.link] {
+                if !names.contains(link.as_str()) {
+                    return Err(format!("{element} names link '{link}', which does not exist"));
+                }
+            }
+            if parent.insert(joint.child.link.as_str(), joint).is_some() {
+                return Err(format!("link '{}' is the child of more than one joint", joint.child.link));
+            }
+            children
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(joint.child.link.as_str());
+            if !finite_pose(&joint.origin) {
+                return Err(format!("{element} <origin> is not finite"));
+            }
+            let movable = matches!(
+                joint.joint_type,
+                JointType::Revolute | JointType::Continuous | JointType::Prismatic
+            );
+            let axis = Vector3::from(*joint.axis.xyz);
+            if movable && !(all_finite(axis.as_slice()) && axis.norm() > 1e-9) {
+                return Err(format!("{element} <axis xyz=\"{:?}\"> is not a direction", *joint.axis.xyz));
+            }
+            let limit = &joint.limit;
+            if movable && !all_finite(&[limit.lower, limit.upper]) {
+                return Err(format!("{element} <limit> is not finite"));
+            }
+        }
+        let roots: Vec<&str> = urdf
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|name| !parent.contains_key(name))
+            .collect();
+        let root = match roots.as_slice() {
+            [root] => *root,
+            [] => return Err("has no root link (no <link> at all, or the joints form a cycle)".into()),
+            many => {
+                return Err(format!(
+                    "links {} have no parent joint; an object must be one tree",
+                    many.join(", ")
+                ));
+            }
+        };
+        let mut order = vec![root];
+        let mut next = 0;
+        while let Some(&link) = order.get(next) {
+            order.extend(children.get(link).into_iter().flatten());
+            next += 1;
+        }
+        if order.len() < urdf.links.len() {
+            return Err("the joints form a cycle".into());
+        }
+        Ok(Tree { order, parent })
+    }
+
+    /// World pose of every link with the root at `base` and each joint at `position(joint)`.
+    fn poses(
+        &self,
+        base: Isometry3<f64>,
+        position: impl Fn(&urdf_rs::Joint) -> f64,
+    ) -> HashMap<&'a str, Isometry3<f64>> {
+        let mut poses = HashMap::new();
+        for &link in &self.order {
+            let placed = match self.parent.get(link) {
+                None => base,
+                Some(joint) => {
+                    poses[joint.parent.link.as_str()] * pose(&joint.origin) * joint_motion(joint, position(joint))
+                }
+            };
+            poses.insert(link, placed);
+        }
+        poses
+    }
+
+    /// The links that `joint` moves: its child and everything below it.
+    fn subtree(&self, joint: &urdf_rs::Joint) -> HashSet<&'a str> {
+        let mut below = HashSet::new();
+        for &link in &self.order {
+            let inside = link == joint.child.link
+                || self
+                    .parent
+                    .get(link)
+                    .is_some_and(|p| below.contains(p.parent.link.as_str()));
+            if inside {
+                below.insert(link);
+            }
+        }
+        below
+    }
+}
+
+/// The mass properties of the `moving` links as one body, world frame.
+fn moving_inertial(
+    urdf: &urdf_rs::Robot,
+    moving: &HashSet<&str>,
+    poses: &HashMap<&str, Isometry3<f64>>,
+) -> Result<Inertial, String> {
+    let mut total = Inertial::massless();
+    for link in urdf.links.iter().filter(|l| moving.contains(l.name.as_str())) {
+        let part = link_inertial(link, &poses[link.name.as_str()]).map_err(|p| p.reason)?;
+        total = combine(&total, &part);
+    }
+    Ok(total)
+}
+
+/// Every link with its visual shapes placed in the world.
+fn object_links(
+    urdf: &urdf_rs::Robot,
+    moving: &HashSet<&str>,
+    poses: &HashMap<&str, Isometry3<f64>>,
+) -> Result<Vec<ObjectLink>, String> {
+    urdf.links
+        .iter()
+        .map(|link| {
+            let frame = poses[link.name.as_str()];
+            let visuals = link
+                .visual
+                .iter()
+                .map(|visual| {
+                    if !finite_pose(&visual.origin) {
+                        return Err(format!("link '{}': a <visual> <origin> is not finite", link.name));
+                    }
+                    let color = visual
+                        .material
+                        .as_ref()
+                        .and_then(|m| material_color(urdf, m))
+                        .map(|c| c.map(|v| v as f32));
+                    shape(&link.name, &visual.geometry, frame * pose(&visual.origin), color).map_err(|p| p.reason)
+                })
+                .collect::<Result<Vec<_>, String>>()?;
+            Ok(ObjectLink {
+                name: link.name.clone(),
+                moving: moving.contains(link.name.as_str()),
+                visuals,
+            })
+        })
+        .collect()
+}
