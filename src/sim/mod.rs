@@ -100,6 +100,18 @@ pub struct World {
 }
 
 
+/// Rapier mass properties of a body: centre of mass in its frame, mass, and inertia tensor
+/// about the centre of mass in its axes. A tensor diagonal in the body's axes keeps them
+/// as principal axes; the eigen solve would pick an arbitrary frame among equal moments.
+fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
+    let diagonal = inertia.diagonal();
+    if *inertia == Matrix3::from_diagonal(&diagonal) {
+        MassProperties::new(to_rvector(com), mass as f32, to_rvector(&diagonal))
+    } else {
+        MassProperties::with_inertia_matrix(to_rvector(com), mass as f32, to_rmatrix(inertia))
+    }
+}
+
 /// The mechanism: a fixed frame and the moving part on one joint, with its limits,
 /// friction, damping and spring. The moving body's frame sits at
 /// [`Mechanism::body_origin`] with world axes; it carries the moving part's full
@@ -115,11 +127,7 @@ fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint 
     let body = physics.insert_body(
         RigidBodyBuilder::dynamic()
             .translation(to_rvector(&origin))
-            .additional_mass_properties(MassProperties::with_inertia_matrix(
-                to_rvector(&(m.com - origin)),
-                m.mass as f32,
-                to_rmatrix(&m.inertia_tensor),
-            ))
+            .additional_mass_properties(mass_properties(&(m.com - origin), m.mass, &m.inertia_tensor))
             .can_sleep(false),
     );
     let data = GenericJointBuilder::new(mask)
