@@ -62,17 +62,41 @@ fn the_moving_subtree_combines_fixed_and_held_links_as_computed_by_hand() {
     // its x and y moments swap; the flap is held at its lower limit, 0.2 rad about y.
     let (s, c) = (0.2f64.sin(), 0.2f64.cos());
     let parts = [
-        (2.0, Vector3::new(1.6, 0.0, 0.4), Matrix3::from_diagonal(&Vector3::new(0.02, 0.03, 0.04))),
-        (1.0, Vector3::new(1.7, 0.0, 0.5), Matrix3::from_diagonal(&Vector3::new(0.002, 0.001, 0.0025))),
-        (0.5, Vector3::new(1.5 - 0.1 * s, 0.0, 0.3 - 0.1 * c), Matrix3::identity() * 0.001),
+        (
+            2.0,
+            Vector3::new(1.6, 0.0, 0.4),
+            Matrix3::from_diagonal(&Vector3::new(0.02, 0.03, 0.04)),
+        ),
+        (
+            1.0,
+            Vector3::new(1.7, 0.0, 0.5),
+            Matrix3::from_diagonal(&Vector3::new(0.002, 0.001, 0.0025)),
+        ),
+        (
+            0.5,
+            Vector3::new(1.5 - 0.1 * s, 0.0, 0.3 - 0.1 * c),
+            Matrix3::identity() * 0.001,
+        ),
     ];
     let (mass, com, inertia) = combined(&parts);
-    assert!((m.mass - 3.5).abs() < 1e-12 && (m.mass - mass).abs() < 1e-12, "mass {}", m.mass);
+    assert!(
+        (m.mass - 3.5).abs() < 1e-12 && (m.mass - mass).abs() < 1e-12,
+        "mass {}",
+        m.mass
+    );
     assert!((m.com - com).norm() < 1e-12, "com {:?} vs {com:?}", m.com);
-    assert!((m.inertia_tensor - inertia).amax() < 1e-12, "{:?} vs {inertia:?}", m.inertia_tensor);
+    assert!(
+        (m.inertia_tensor - inertia).amax() < 1e-12,
+        "{:?} vs {inertia:?}",
+        m.inertia_tensor
+    );
     assert!(inertia[(0, 2)].abs() > 1e-4, "the case has a product of inertia");
     // The knob's frame is turned: its y axis is the world's -x.
-    assert!((m.handle - Vector3::new(1.65, 0.0, 0.5)).norm() < 1e-12, "{:?}", m.handle);
+    assert!(
+        (m.handle - Vector3::new(1.65, 0.0, 0.5)).norm() < 1e-12,
+        "{:?}",
+        m.handle
+    );
     assert_eq!(m.kind, MechanismKind::Prismatic);
     assert!((m.axis.into_inner() - Vector3::x()).norm() < 1e-12);
     assert_eq!(m.range, [-0.1, 0.3]);
@@ -156,7 +180,11 @@ fn v1_mechanisms_keep_their_mass_model() {
     assert!(drawer.links.is_empty());
     let door = setup("door.toml", &[]).scene.mechanism;
     // The door's 4 kg halfway to the handle 0.5 m from the hinge, m r^2 / 3 about the hinge.
-    assert!((door.com - Vector3::new(0.85, -0.25, 0.6)).norm() < 1e-12, "{:?}", door.com);
+    assert!(
+        (door.com - Vector3::new(0.85, -0.25, 0.6)).norm() < 1e-12,
+        "{:?}",
+        door.com
+    );
     let about_com = 4.0 * 0.25 / 3.0 - 4.0 * 0.0625;
     assert!((door.inertia_tensor - Matrix3::identity() * about_com).amax() < 1e-12);
 }
@@ -168,8 +196,18 @@ fn the_cabinet_drawer_and_door_open() {
         assert!(!s.scene.mechanism.links.is_empty(), "{name}: not from URDF");
         let summary = run(&s, &mut NoObserver, None).unwrap();
         assert_eq!(summary.outcome, Outcome::Opened, "{name}: {summary:?}");
-        assert!(summary.peak_force_measured < s.scene.stop.max_force, "{name}: {summary:?}");
+        assert!(
+            summary.peak_force_measured < s.scene.stop.max_force,
+            "{name}: {summary:?}"
+        );
     }
+}
+
+#[test]
+fn the_cabinet_door_opens_with_the_default_fixed_estimator_too() {
+    let s = setup("cabinet_door.toml", &["controller.estimator.kind=fixed"]);
+    let summary = run(&s, &mut NoObserver, None).unwrap();
+    assert_eq!(summary.outcome, Outcome::Opened, "{summary:?}");
 }
 
 #[test]
@@ -233,7 +271,11 @@ fn object_errors_name_the_urdf_element() {
             .expect("an # element: line");
         let (code, _, stderr) = mechlab(&["check", path.to_str().unwrap()]);
         assert_eq!(code, 2, "{}: {stderr}", path.display());
-        assert!(stderr.contains(element), "{}: `{element}` not in {stderr}", path.display());
+        assert!(
+            stderr.contains(element),
+            "{}: `{element}` not in {stderr}",
+            path.display()
+        );
         count += 1;
     }
     assert!(count >= 12, "only {count} object cases");
@@ -243,7 +285,11 @@ fn object_errors_name_the_urdf_element() {
 fn an_unknown_joint_lists_the_joints_there_are() {
     let path = root().join("tests/invalid/object_unknown_joint.toml");
     let (_, _, stderr) = mechlab(&["check", path.to_str().unwrap()]);
-    for joint in ["drawer_top_joint (prismatic)", "door_joint (revolute)", "door_handle_joint (fixed)"] {
+    for joint in [
+        "drawer_top_joint (prismatic)",
+        "door_joint (revolute)",
+        "door_handle_joint (fixed)",
+    ] {
         assert!(stderr.contains(joint), "{joint} not in {stderr}");
     }
 }

@@ -265,7 +265,11 @@ fn log_mechanism(stream: &RecordingStream, mechanism: &Mechanism, world: &World)
 
 /// The links of an object from URDF: the moving ones under the moving part (in the
 /// frame `body` of the moving part when closed), the others under the fixed frame.
-fn log_object_links(stream: &RecordingStream, mechanism: &Mechanism, body: &Isometry3<f64>) -> RecordingStreamResult<()> {
+fn log_object_links(
+    stream: &RecordingStream,
+    mechanism: &Mechanism,
+    body: &Isometry3<f64>,
+) -> RecordingStreamResult<()> {
     for link in &mechanism.links {
         let (parent, frame) = if link.moving {
             (MECHANISM_PART, body.inverse())

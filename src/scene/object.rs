@@ -32,10 +32,7 @@ pub(super) const OBJECT_KEYS: [&str; 4] = ["joint", "base_position", "base_rpy",
 /// Reads `[mechanism]` with `urdf` given; `scene` is the scene file's path.
 pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputError> {
     if let Some(key) = FROM_URDF.iter().find(|k| s.table().contains_key(**k)) {
-        return Err(s.error(
-            key,
-            "comes from the URDF when mechanism.urdf is given; remove it",
-        ));
+        return Err(s.error(key, "comes from the URDF when mechanism.urdf is given; remove it"));
     }
     let file = s.required("urdf", s.string("urdf")?)?;
     if file.trim().is_empty() {
@@ -59,7 +56,10 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
             .collect();
         s.error(
             "joint",
-            format!("{file}: no <joint name=\"{joint_name}\">; its joints: {}", names.join(", ")),
+            format!(
+                "{file}: no <joint name=\"{joint_name}\">; its joints: {}",
+                names.join(", ")
+            ),
         )
     })?;
     let element = format!("<joint name=\"{joint_name}\">");
@@ -113,7 +113,8 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         }
     };
 
-    let inertial = moving_inertial(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    let inertial =
+        moving_inertial(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
     if inertial.mass <= 0.0 {
         let mut names: Vec<&str> = moving.iter().copied().collect();
         names.sort_unstable();
@@ -179,7 +180,8 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     if revolute {
         check_handle_radius(s, &mechanism)?;
         let r = inertial.com - mechanism.body_origin();
-        let about_pivot = inertial.inertia + inertial.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+        let about_pivot =
+            inertial.inertia + inertial.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
         mechanism.inertia = axis.dot(&(about_pivot * axis.into_inner()));
     }
     Ok(mechanism)
@@ -258,7 +260,10 @@ impl<'a> Tree<'a> {
                 }
             }
             if parent.insert(joint.child.link.as_str(), joint).is_some() {
-                return Err(format!("link '{}' is the child of more than one joint", joint.child.link));
+                return Err(format!(
+                    "link '{}' is the child of more than one joint",
+                    joint.child.link
+                ));
             }
             children
                 .entry(joint.parent.link.as_str())
@@ -273,7 +278,10 @@ impl<'a> Tree<'a> {
             );
             let axis = Vector3::from(*joint.axis.xyz);
             if movable && !(all_finite(axis.as_slice()) && axis.norm() > 1e-9) {
-                return Err(format!("{element} <axis xyz=\"{:?}\"> is not a direction", *joint.axis.xyz));
+                return Err(format!(
+                    "{element} <axis xyz=\"{:?}\"> is not a direction",
+                    *joint.axis.xyz
+                ));
             }
             let limit = &joint.limit;
             if movable && !all_finite(&[limit.lower, limit.upper]) {

@@ -99,7 +99,6 @@ pub struct World {
     joint_rates: JointVector,
 }
 
-
 /// Rapier mass properties of a body: centre of mass in its frame, mass, and inertia tensor
 /// about the centre of mass in its axes. A tensor diagonal in the body's axes keeps them
 /// as principal axes; the eigen solve would pick an arbitrary frame among equal moments.
