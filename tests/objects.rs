@@ -13,7 +13,7 @@ use mechlab::run::{NoObserver, Outcome, run};
 use mechlab::scene::{MechanismKind, Override, Scene};
 use nalgebra::{Matrix3, Vector3};
 
-/// A scene whose `[mechanism]` holds `mechanism` (paths relative to tests/objects/).
+/// A scene whose `[mechanism]` table holds `mechanism`.
 fn object_scene(test: &str, mechanism: &str) -> PathBuf {
     let path = scratch(test).join("scene.toml");
     let text = format!(
@@ -24,8 +24,13 @@ fn object_scene(test: &str, mechanism: &str) -> PathBuf {
     path
 }
 
-fn test_object() -> String {
-    root().join("tests/objects/test_object.urdf").display().to_string()
+/// A scene opening `joint` of tests/objects/test_object.urdf, with more `[mechanism]` keys.
+fn test_object_scene(test: &str, joint: &str, keys: &str) -> PathBuf {
+    let urdf = root().join("tests/objects/test_object.urdf");
+    object_scene(
+        test,
+        &format!("urdf = \"{}\"\njoint = \"{joint}\"\n{keys}", urdf.display()),
+    )
 }
 
 fn load(path: &Path, sets: &[&str]) -> Scene {
@@ -50,12 +55,10 @@ fn combined(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64>, 
 
 #[test]
 fn the_moving_subtree_combines_fixed_and_held_links_as_computed_by_hand() {
-    let path = object_scene(
+    let path = test_object_scene(
         "subtree",
-        &format!(
-            "urdf = \"{}\"\njoint = \"slide\"\nbase_position = [1.0, 0.0, 0.0]\nhandle_link = \"knob\"\nhandle = [0.0, 0.05, 0.0]",
-            test_object()
-        ),
+        "slide",
+        "base_position = [1.0, 0.0, 0.0]\nhandle_link = \"knob\"\nhandle = [0.0, 0.05, 0.0]",
     );
     let m = load(&path, &[]).mechanism;
     // The drawer's frame is at (1.5, 0, 0.4); the knob is turned 90 degrees about z, so
@@ -107,13 +110,7 @@ fn the_moving_subtree_combines_fixed_and_held_links_as_computed_by_hand() {
 
 #[test]
 fn scene_keys_override_range_friction_and_damping_and_add_spring_and_latch() {
-    let path = object_scene(
-        "overrides",
-        &format!(
-            "urdf = \"{}\"\njoint = \"slide\"\nhandle_link = \"knob\"\nhandle = [0.0, 0.0, 0.0]",
-            test_object()
-        ),
-    );
+    let path = test_object_scene("overrides", "slide", "handle_link = \"knob\"\nhandle = [0.0, 0.0, 0.0]");
     let m = load(
         &path,
         &[
@@ -133,12 +130,10 @@ fn scene_keys_override_range_friction_and_damping_and_add_spring_and_latch() {
 
 #[test]
 fn a_door_with_negative_limits_is_flipped_to_open_positive() {
-    let path = object_scene(
+    let path = test_object_scene(
         "flipped",
-        &format!(
-            "urdf = \"{}\"\njoint = \"door_joint\"\nbase_rpy = [0.0, 0.0, 1.5707963267948966]\nhandle = [0.0, 0.35, 0.0]",
-            test_object()
-        ),
+        "door_joint",
+        "base_rpy = [0.0, 0.0, 1.5707963267948966]\nhandle = [0.0, 0.35, 0.0]",
     );
     let m = load(&path, &[]).mechanism;
     assert!((m.axis.into_inner() + Vector3::z()).norm() < 1e-12, "axis {:?}", m.axis);
@@ -159,12 +154,10 @@ fn a_door_with_negative_limits_is_flipped_to_open_positive() {
 
 #[test]
 fn a_continuous_joint_opens_over_the_range_the_scene_gives() {
-    let path = object_scene(
+    let path = test_object_scene(
         "continuous",
-        &format!(
-            "urdf = \"{}\"\njoint = \"wheel_joint\"\nhandle = [0.0, 0.1, 0.0]\nrange = [0.0, 3.0]",
-            test_object()
-        ),
+        "wheel_joint",
+        "handle = [0.0, 0.1, 0.0]\nrange = [0.0, 3.0]",
     );
     let m = load(&path, &[]).mechanism;
     assert!(matches!(m.kind, MechanismKind::Revolute { .. }));

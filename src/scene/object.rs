@@ -115,15 +115,17 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
 
     let inertial =
         moving_inertial(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    let moving_names: Vec<&str> = urdf
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|name| moving.contains(name))
+        .collect();
+    let moving_names = moving_names.join(", ");
     if inertial.mass <= 0.0 {
-        let mut names: Vec<&str> = moving.iter().copied().collect();
-        names.sort_unstable();
         return Err(s.error(
             "joint",
-            format!(
-                "{file}: the links {element} moves ({}) have no mass; give them an <inertial>",
-                names.join(", ")
-            ),
+            format!("{file}: the links {element} moves ({moving_names}) have no mass; give them an <inertial>"),
         ));
     }
 
@@ -132,13 +134,10 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         return Err(s.error("handle_link", format!("{file}: no <link name=\"{handle_link}\">")));
     };
     if !moving.contains(handle_link.as_str()) {
-        let mut names: Vec<&str> = moving.iter().copied().collect();
-        names.sort_unstable();
         return Err(s.error(
             "handle_link",
             format!(
-                "{file}: <link name=\"{handle_link}\"> does not move with {element}; the links it moves: {}",
-                names.join(", ")
+                "{file}: <link name=\"{handle_link}\"> does not move with {element}; the links it moves: {moving_names}"
             ),
         ));
     }
