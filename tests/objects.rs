@@ -189,10 +189,9 @@ fn the_cabinet_drawer_and_door_open() {
         assert!(!s.scene.mechanism.links.is_empty(), "{name}: not from URDF");
         let summary = run(&s, &mut NoObserver, None).unwrap();
         assert_eq!(summary.outcome, Outcome::Opened, "{name}: {summary:?}");
-        assert!(
-            summary.peak_force_measured < s.scene.stop.max_force,
-            "{name}: {summary:?}"
-        );
+        // The README's numbers: peaks of 2.2 and 2.8 N, RMS f_perp of 0.70 and 0.89 N.
+        assert!(summary.peak_force_measured < 4.0, "{name}: {summary:?}");
+        assert!(summary.rms_f_perp_measured < 1.2, "{name}: {summary:?}");
     }
 }
 
@@ -201,6 +200,8 @@ fn the_cabinet_door_opens_with_the_default_fixed_estimator_too() {
     let s = setup("cabinet_door.toml", &["controller.estimator.kind=fixed"]);
     let summary = run(&s, &mut NoObserver, None).unwrap();
     assert_eq!(summary.outcome, Outcome::Opened, "{summary:?}");
+    // The pull along the first tangent grows as the door turns away from it (the README: 82 N).
+    assert!((60.0..100.0).contains(&summary.peak_force_measured), "{summary:?}");
 }
 
 #[test]
