@@ -46,36 +46,16 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     let handle_link = s.string("handle_link")?;
 
     let urdf = read_urdf(&path).map_err(|reason| s.error("urdf", reason))?;
-    let file = path.display();
-    let tree = Tree::new(&urdf).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
-    let joint = urdf.joints.iter().find(|j| j.name == joint_name).ok_or_else(|| {
-        let names: Vec<String> = urdf
-            .joints
-            .iter()
-            .map(|j| format!("{} ({})", j.name, type_name(&j.joint_type)))
-            .collect();
-        s.error(
-            "joint",
-            format!(
-                "{file}: no <joint name=\"{joint_name}\">; its joints: {}",
-                names.join(", ")
-            ),
-        )
-    })?;
-    let element = format!("<joint name=\"{joint_name}\">");
-    let revolute = match joint.joint_type {
-        JointType::Prismatic => false,
-        JointType::Revolute | JointType::Continuous => true,
-        ref other => {
-            return Err(s.error(
-                "joint",
-                format!(
-                    "{file}: {element} is {}; a mechanism opens a prismatic, revolute or continuous joint",
-                    type_name(other)
-                ),
-            ));
-        }
+    let file = path.display().to_string();
+    let in_urdf = |reason: String| s.error("urdf", format!("{file}: {reason}"));
+    let tree = Tree::new(&urdf).map_err(in_urdf)?;
+    let object = Object {
+        s,
+        file: &file,
+        joint: opening_joint(s, &file, &urdf, &joint_name)?,
     };
+    let joint = object.joint;
+    let revolute = joint.joint_type != JointType::Prismatic;
 
     // Every link where it is with the object closed.
     let base = Isometry3::from_parts(
@@ -85,36 +65,9 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     let poses = tree.poses(base, |j| if j.name == joint_name { 0.0 } else { held_position(j) });
     let moving = tree.subtree(joint);
     let joint_frame = poses[joint.parent.link.as_str()] * pose(&joint.origin);
+    let (axis, range) = object.opening(&joint_frame)?;
 
-    // Opening is positive: a joint whose limits lie at or below 0 is turned round.
-    let limits = (joint.joint_type != JointType::Continuous).then_some([joint.limit.lower, joint.limit.upper]);
-    let flipped = limits.is_some_and(|[_, upper]| upper <= 0.0);
-    let direction = joint_frame.rotation * Vector3::from(*joint.axis.xyz);
-    let axis = Unit::new_normalize(if flipped { -direction } else { direction });
-    let range = match read_range(s, revolute)? {
-        Some(range) => range,
-        None => {
-            let Some([lower, upper]) = limits else {
-                return Err(s.error(
-                    "range",
-                    format!("{file}: {element} is continuous, without limits: give the travel to open"),
-                ));
-            };
-            let range = if flipped { [-upper, -lower] } else { [lower, upper] };
-            if let Some(reason) = range_problem(range, revolute) {
-                return Err(s.error(
-                    "joint",
-                    format!(
-                        "{file}: {element} <limit lower=\"{lower}\" upper=\"{upper}\">: as travel from the closed position 0 (opening positive) {range:?}: {reason}; or set mechanism.range"
-                    ),
-                ));
-            }
-            range
-        }
-    };
-
-    let inertial =
-        moving_inertial(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
+    let inertial = moving_inertial(&urdf, &moving, &poses).map_err(in_urdf)?;
     let moving_names: Vec<&str> = urdf
         .links
         .iter()
@@ -123,12 +76,10 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         .collect();
     let moving_names = moving_names.join(", ");
     if inertial.mass <= 0.0 {
-        return Err(s.error(
-            "joint",
-            format!("{file}: the links {element} moves ({moving_names}) have no mass; give them an <inertial>"),
-        ));
+        return Err(object.joint_error(format!(
+            "the links it moves ({moving_names}) have no mass; give them an <inertial>"
+        )));
     }
-
     let handle_link = handle_link.unwrap_or_else(|| joint.child.link.clone());
     let Some(handle_frame) = poses.get(handle_link.as_str()) else {
         return Err(s.error("handle_link", format!("{file}: no <link name=\"{handle_link}\">")));
@@ -137,34 +88,21 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         return Err(s.error(
             "handle_link",
             format!(
-                "{file}: <link name=\"{handle_link}\"> does not move with {element}; the links it moves: {moving_names}"
+                "{file}: <link name=\"{handle_link}\"> does not move with <joint name=\"{joint_name}\">; the links it moves: {moving_names}"
             ),
         ));
     }
-    let handle = handle_frame.transform_point(&handle_point.into()).coords;
-
-    let dynamics = joint.dynamics.clone().unwrap_or_default();
-    if !all_finite(&[dynamics.damping, dynamics.friction]) || dynamics.damping < 0.0 || dynamics.friction < 0.0 {
-        return Err(s.error(
-            "joint",
-            format!(
-                "{file}: {element} <dynamics damping=\"{}\" friction=\"{}\">: must be finite and not negative",
-                dynamics.damping, dynamics.friction
-            ),
-        ));
-    }
-    let links = object_links(&urdf, &moving, &poses).map_err(|reason| s.error("urdf", format!("{file}: {reason}")))?;
-    let kind = if revolute {
-        MechanismKind::Revolute {
-            hinge: joint_frame.translation.vector,
-        }
-    } else {
-        MechanismKind::Prismatic
-    };
+    let dynamics = object.dynamics()?;
     let mut mechanism = Mechanism {
-        kind,
+        kind: if revolute {
+            MechanismKind::Revolute {
+                hinge: joint_frame.translation.vector,
+            }
+        } else {
+            MechanismKind::Prismatic
+        },
         axis,
-        handle,
+        handle: handle_frame.transform_point(&handle_point.into()).coords,
         mass: inertial.mass,
         inertia: 0.0,
         com: inertial.com,
@@ -174,7 +112,7 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         damping: s.non_negative("damping")?.unwrap_or(dynamics.damping),
         spring: s.non_negative("spring")?.unwrap_or(0.0),
         latch: None,
-        links,
+        links: object_links(&urdf, &moving, &poses).map_err(in_urdf)?,
     };
     if revolute {
         check_handle_radius(s, &mechanism)?;
@@ -184,6 +122,93 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         mechanism.inertia = axis.dot(&(about_pivot * axis.into_inner()));
     }
     Ok(mechanism)
+}
+
+/// The joint named `name`: prismatic, revolute or continuous.
+fn opening_joint<'a>(
+    s: &Section,
+    file: &str,
+    urdf: &'a urdf_rs::Robot,
+    name: &str,
+) -> Result<&'a urdf_rs::Joint, InputError> {
+    let Some(joint) = urdf.joints.iter().find(|j| j.name == name) else {
+        let names: Vec<String> = urdf
+            .joints
+            .iter()
+            .map(|j| format!("{} ({})", j.name, type_name(&j.joint_type)))
+            .collect();
+        return Err(s.error(
+            "joint",
+            format!("{file}: no <joint name=\"{name}\">; its joints: {}", names.join(", ")),
+        ));
+    };
+    match joint.joint_type {
+        JointType::Prismatic | JointType::Revolute | JointType::Continuous => Ok(joint),
+        ref other => Err(s.error(
+            "joint",
+            format!(
+                "{file}: <joint name=\"{name}\"> is {}; a mechanism opens a prismatic, revolute or continuous joint",
+                type_name(other)
+            ),
+        )),
+    }
+}
+
+/// The opening joint of an object URDF, for the questions that concern it alone.
+struct Object<'a> {
+    s: &'a Section<'a>,
+    file: &'a str,
+    joint: &'a urdf_rs::Joint,
+}
+
+impl Object<'_> {
+    /// An error on `mechanism.joint` about the joint's element.
+    fn joint_error(&self, reason: String) -> InputError {
+        let (file, name) = (self.file, &self.joint.name);
+        self.s
+            .error("joint", format!("{file}: <joint name=\"{name}\">: {reason}"))
+    }
+
+    /// The opening direction or hinge axis (world, with the joint's frame `joint_frame`
+    /// when closed) and the travel from closed: `range`, else the joint's `<limit>`.
+    /// Opening is positive: a joint whose limits lie at or below 0 is turned round.
+    fn opening(&self, joint_frame: &Isometry3<f64>) -> Result<(Unit<Vector3<f64>>, [f64; 2]), InputError> {
+        let joint = self.joint;
+        let revolute = joint.joint_type != JointType::Prismatic;
+        let limits = (joint.joint_type != JointType::Continuous).then_some([joint.limit.lower, joint.limit.upper]);
+        let flipped = limits.is_some_and(|[lower, upper]| lower < upper && upper <= 0.0);
+        let direction = joint_frame.rotation * Vector3::from(*joint.axis.xyz);
+        let axis = Unit::new_normalize(if flipped { -direction } else { direction });
+        if let Some(range) = read_range(self.s, revolute)? {
+            return Ok((axis, range));
+        }
+        let Some([lower, upper]) = limits else {
+            let (file, name) = (self.file, &joint.name);
+            return Err(self.s.error(
+                "range",
+                format!("{file}: <joint name=\"{name}\"> is continuous, without limits: give the travel to open"),
+            ));
+        };
+        let range = if flipped { [-upper, -lower] } else { [lower, upper] };
+        match range_problem(range, revolute) {
+            Some(reason) => Err(self.joint_error(format!(
+                "<limit lower=\"{lower}\" upper=\"{upper}\">, as travel from the closed position 0 (opening positive) {range:?}: {reason}; or set mechanism.range"
+            ))),
+            None => Ok((axis, range)),
+        }
+    }
+
+    /// The joint's `<dynamics>` (none: no friction or damping).
+    fn dynamics(&self) -> Result<urdf_rs::Dynamics, InputError> {
+        let dynamics = self.joint.dynamics.clone().unwrap_or_default();
+        let (damping, friction) = (dynamics.damping, dynamics.friction);
+        if !all_finite(&[damping, friction]) || damping < 0.0 || friction < 0.0 {
+            return Err(self.joint_error(format!(
+                "<dynamics damping=\"{damping}\" friction=\"{friction}\">: must be finite and not negative"
+            )));
+        }
+        Ok(dynamics)
+    }
 }
 
 /// Reads and parses an object URDF of at most [`MAX_URDF_BYTES`].
