@@ -21,7 +21,7 @@ use crate::robot::urdf::{all_finite, combine, link_inertial, material_color, pos
 use crate::robot::{Inertial, rotation_from_rpy};
 
 /// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
-pub const MAX_URDF_BYTES: u64 = 4 << 20;
+pub const MAX_OBJECT_URDF_BYTES: u64 = 4 << 20;
 
 /// The v1 keys whose values an object's URDF gives instead.
 const FROM_URDF: [&str; 5] = ["kind", "axis", "hinge", "mass", "inertia"];
@@ -211,20 +211,20 @@ impl Object<'_> {
     }
 }
 
-/// Reads and parses an object URDF of at most [`MAX_URDF_BYTES`].
+/// Reads and parses an object URDF of at most [`MAX_OBJECT_URDF_BYTES`].
 fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, String> {
     let cannot = |e: std::io::Error| format!("cannot read {}: {e}", path.display());
     let mut text = String::new();
     std::fs::File::open(path)
         .map_err(cannot)?
-        .take(MAX_URDF_BYTES + 1)
+        .take(MAX_OBJECT_URDF_BYTES + 1)
         .read_to_string(&mut text)
         .map_err(cannot)?;
-    if text.len() as u64 > MAX_URDF_BYTES {
+    if text.len() as u64 > MAX_OBJECT_URDF_BYTES {
         return Err(format!(
             "{} is larger than {} MiB, more than an object description needs",
             path.display(),
-            MAX_URDF_BYTES >> 20
+            MAX_OBJECT_URDF_BYTES >> 20
         ));
     }
     urdf_rs::read_from_string(&text).map_err(|e| format!("{} is not valid URDF: {e}", path.display()))

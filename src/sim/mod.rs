@@ -111,13 +111,12 @@ fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> Mas
     }
 }
 
-/// The mechanism: a fixed frame and the moving part on one joint, with its limits,
-/// friction, damping and spring. The moving body's frame sits at
-/// [`Mechanism::body_origin`] with world axes; it carries the moving part's full
-/// mass properties; the joint moves along or about `axis` through that origin.
+/// Adds the mechanism: a fixed frame and the moving part on one joint, with its
+/// limits, dry friction, viscous damping and return spring. The moving part's frame
+/// sits at [`Mechanism::body_origin`] with world axes and carries its full mass properties.
 fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint {
-    let origin = m.body_origin();
     let align = x_onto(&m.axis);
+    let origin = m.body_origin();
     let (mask, axis, coordinate, hinge) = match m.kind {
         MechanismKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0, None),
         MechanismKind::Revolute { .. } => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3, Some(origin)),
@@ -134,10 +133,10 @@ fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint 
         .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
         .limits(axis, [m.range[0] as f32, m.range[1] as f32])
         .contacts_enabled(false);
-    let joint = physics
+    let handle = physics
         .insert_multibody_joint(frame, body, data)
         .expect("the mechanism joint has no loop");
-    let (mb, link_id) = physics.multibody_joints.get_mut(joint).expect("mechanism");
+    let (mb, link_id) = physics.multibody_joints.get_mut(handle).expect("mechanism");
     mb.forward_kinematics(&physics.bodies, true);
     let dof = mb.link(link_id).expect("link").assembly_id();
     mb.damping_mut().fill(0.0);
@@ -147,7 +146,7 @@ fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint 
         link.joint.set_spring(coordinate, m.spring as f32, 0.0);
     }
     MechanismJoint {
-        handle: joint,
+        handle,
         body,
         coordinate,
         handle_local: m.handle - origin,
