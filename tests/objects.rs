@@ -9,8 +9,10 @@ use common::{chunks_of, decode_file, mechlab, recording_chunks, root, scratch, s
 
 use std::path::{Path, PathBuf};
 
+use mechlab::robot::JointVector;
 use mechlab::run::{NoObserver, Outcome, run};
 use mechlab::scene::{MechanismKind, Override, Scene};
+use mechlab::sim::World;
 use nalgebra::{Matrix3, Vector3};
 
 /// A scene whose `[mechanism]` table holds `mechanism`.
@@ -150,6 +152,35 @@ fn a_door_with_negative_limits_is_flipped_to_open_positive() {
     assert!((m.tangent_at(0.0).into_inner() - urdf_opening.normalize()).norm() < 1e-12);
     // The door's 3 kg at 0.2 m from the hinge: about the hinge 0.04 + 3 * 0.2^2.
     assert!((m.inertia - (0.04 + 3.0 * 0.04)).abs() < 1e-12, "{}", m.inertia);
+}
+
+#[test]
+fn the_simulated_part_swings_with_the_urdf_inertia_about_a_tilted_hinge() {
+    // Pitched 90 degrees the door's hinge lies horizontal, turned 30 degrees about z it is
+    // no world axis, so the world inertia tensor is full; its centre of mass lies 0.2 m
+    // beside the hinge, level with it. Gravity starts it at m g 0.2 / (I_zz + m 0.2^2).
+    let path = test_object_scene(
+        "swing",
+        "door_joint",
+        "base_rpy = [0.0, 1.5707963267948966, 0.5235987755982988]\nhandle = [0.0, 0.35, 0.0]",
+    );
+    let m = load(&path, &[]).mechanism;
+    assert!(m.inertia_tensor[(0, 1)].abs() > 1e-3, "{:?}", m.inertia_tensor);
+    let mut s = setup("cabinet_door.toml", &[]);
+    s.scene.mechanism = m;
+    let mut world = World::new(&s);
+    world.release_grasp();
+    let steps = 10;
+    for _ in 0..steps {
+        world.step(&JointVector::zeros());
+    }
+    let t = steps as f64 * s.scene.sim.dt;
+    let acceleration = world.mechanism_state().velocity / t;
+    let expected = 3.0 * 9.81 * 0.2 / (0.04 + 3.0 * 0.2 * 0.2);
+    assert!(
+        (acceleration / expected - 1.0).abs() < 0.01,
+        "{acceleration} rad/s^2, expected {expected}"
+    );
 }
 
 #[test]
