@@ -236,13 +236,14 @@ fn the_cabinet_door_opens_with_the_default_fixed_estimator_too() {
 }
 
 #[test]
-fn the_cabinet_door_takes_the_urdf_dynamics_and_mass() {
+fn the_cabinet_parts_take_the_urdf_dynamics_and_mass() {
     let m = setup("cabinet_door.toml", &[]).scene.mechanism;
     assert_eq!((m.friction, m.damping), (0.5, 0.5));
     assert_eq!(m.range, [0.0, 1.75]);
     assert!((m.mass - 2.8518).abs() < 1e-3, "door and handle: {} kg", m.mass);
     let m = setup("cabinet_drawer.toml", &[]).scene.mechanism;
     assert_eq!((m.friction, m.damping, m.range), (2.0, 2.0, [0.0, 0.35]));
+    assert!((m.mass - 3.7151).abs() < 1e-3, "drawer and handle: {} kg", m.mass);
     // The cabinet faces the robot: the drawer opens towards -x.
     assert!((m.axis.into_inner() + Vector3::x()).norm() < 1e-9, "{:?}", m.axis);
 }
