@@ -276,8 +276,12 @@ impl<'a> Tree<'a> {
         }
         let mut parent = HashMap::new();
         let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
+        let mut joint_names = HashSet::new();
         for joint in &urdf.joints {
             let element = format!("<joint name=\"{}\">", joint.name);
+            if !joint_names.insert(joint.name.as_str()) {
+                return Err(format!("two joints are named '{}'", joint.name));
+            }
             for link in [&joint.parent.link, &joint.child.link] {
                 if !names.contains(link.as_str()) {
                     return Err(format!("{element} names link '{link}', which does not exist"));
@@ -384,6 +388,9 @@ fn moving_inertial(
 ) -> Result<Inertial, String> {
     let mut total = Inertial::massless();
     for link in urdf.links.iter().filter(|l| moving.contains(l.name.as_str())) {
+        if !finite_pose(&link.inertial.origin) {
+            return Err(format!("link '{}' <inertial> <origin> is not finite", link.name));
+        }
         let part = link_inertial(link, &poses[link.name.as_str()]).map_err(|p| p.reason)?;
         total = combine(&total, &part);
     }
