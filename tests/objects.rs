@@ -304,7 +304,7 @@ fn object_errors_name_the_urdf_element() {
         );
         count += 1;
     }
-    assert!(count >= 12, "only {count} object cases");
+    assert!(count >= 14, "only {count} object cases");
 }
 
 #[test]
