@@ -27,7 +27,7 @@ pub struct UrdfProblem {
     pub reason: String,
 }
 
-pub(crate) fn problem(key: UrdfKey, reason: impl Into<String>) -> UrdfProblem {
+fn problem(key: UrdfKey, reason: impl Into<String>) -> UrdfProblem {
     UrdfProblem {
         key,
         reason: reason.into(),
