@@ -5,7 +5,7 @@ mod ik;
 mod mesh;
 mod model;
 mod package;
-mod urdf;
+pub(crate) mod urdf;
 
 pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_target};
 pub use mesh::{MAX_MESH_BYTES, TriangleMesh, load_mesh, mesh_files};

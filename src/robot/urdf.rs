@@ -43,14 +43,14 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])
 }
 
-fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
         rotation_from_rpy(*p.rpy),
     )
 }
 
-fn all_finite(values: &[f64]) -> bool {
+pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
@@ -58,10 +58,10 @@ fn all_finite(values: &[f64]) -> bool {
 pub const MAX_URDF_BYTES: u64 = 16 << 20;
 
 /// Where the mesh files of a URDF are looked for.
-struct MeshSource<'a> {
+pub(crate) struct MeshSource<'a> {
     /// The URDF file (relative paths and the folders above it).
-    urdf: &'a Path,
-    packages: &'a PackagePath,
+    pub urdf: &'a Path,
+    pub packages: &'a PackagePath,
 }
 
 /// Reads `path` and extracts the chain from its root to `tcp_link`, placed at
@@ -532,7 +532,7 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
 }
 
 /// A link's inertial expressed in the frame of its rigid body.
-fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
+pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
     let i = &link.inertial;
     let err = |reason: String| problem(UrdfKey::File, format!("link '{}' <inertial>: {reason}", link.name));
     let m = i.mass.value;
@@ -570,7 +570,7 @@ fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertia
 }
 
 /// Two rigidly joined mass distributions as one (parallel-axis theorem).
-fn combine(a: &Inertial, b: &Inertial) -> Inertial {
+pub(crate) fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     let mass = a.mass + b.mass;
     if mass <= 0.0 {
         return Inertial::massless();
@@ -587,7 +587,7 @@ fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     }
 }
 
-fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
+pub(crate) fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
     material.color.as_ref().map(|c| *c.rgba).or_else(|| {
         urdf.materials
             .iter()
@@ -599,13 +599,13 @@ fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option
 
 /// Which element of which link a shape comes from (for messages).
 #[derive(Clone, Copy)]
-struct Element<'a> {
-    link: &'a str,
-    kind: ElementKind,
+pub(crate) struct Element<'a> {
+    pub link: &'a str,
+    pub kind: ElementKind,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum ElementKind {
+pub(crate) enum ElementKind {
     Visual,
     Collision,
 }
@@ -622,7 +622,7 @@ impl std::fmt::Display for Element<'_> {
 
 /// The shapes of one `<visual>` or `<collision>`: one primitive, or a mesh file's
 /// triangles (a visual mesh as one shape per colour the file gives, a collision mesh as one).
-fn shapes(
+pub(crate) fn shapes(
     element: Element,
     geometry: &urdf_rs::Geometry,
     origin: Isometry3<f64>,

@@ -105,6 +105,18 @@ pub struct World<const N: usize> {
     joint_rates: JointVector<N>,
 }
 
+/// Rapier mass properties of a body: centre of mass in its frame, mass, and inertia tensor
+/// about the centre of mass in its axes. A tensor diagonal in the body's axes keeps them
+/// as principal axes; the eigen solve would pick an arbitrary frame among equal moments.
+fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
+    let diagonal = inertia.diagonal();
+    if *inertia == Matrix3::from_diagonal(&diagonal) {
+        MassProperties::new(to_rvector(com), mass as f32, to_rvector(&diagonal))
+    } else {
+        MassProperties::with_inertia_matrix(to_rvector(com), mass as f32, to_rmatrix(inertia))
+    }
+}
+
 /// The arm's bodies and joints in a physics world.
 struct Arm<const N: usize> {
     base: RigidBodyHandle,
@@ -172,45 +184,20 @@ fn build_arm<const N: usize>(physics: &mut PhysicsWorld, robot: &RobotModel<N>, 
 }
 
 /// Adds the mechanism: a fixed frame and the moving part on one joint, with its
-/// limits, dry friction, viscous damping and return spring.
+/// limits, dry friction, viscous damping and return spring. The moving part's frame
+/// sits at [`Mechanism::body_origin`] with world axes and carries its full mass properties.
 fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint {
     let align = x_onto(&m.axis);
-    let (origin, com, inertia, mask, axis, coordinate, hinge) = match m.kind {
-        MechanismKind::Prismatic => (
-            m.handle,
-            Vector3::zeros(),
-            m.mass * 0.01,
-            JointAxesMask::LOCKED_PRISMATIC_AXES,
-            JointAxis::LinX,
-            0,
-            None,
-        ),
-        MechanismKind::Revolute { hinge } => {
-            // Closest point of the hinge line to the handle; the centre of mass lies halfway.
-            let a = m.axis.into_inner();
-            let on_axis = hinge + a * a.dot(&(m.handle - hinge));
-            let com = (m.handle - on_axis) * 0.5;
-            let about_com = (m.inertia - m.mass * com.norm_squared()).max(1e-6);
-            (
-                on_axis,
-                com,
-                about_com,
-                JointAxesMask::LOCKED_REVOLUTE_AXES,
-                JointAxis::AngX,
-                3,
-                Some(on_axis),
-            )
-        }
+    let origin = m.body_origin();
+    let (mask, axis, coordinate, hinge) = match m.kind {
+        MechanismKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0, None),
+        MechanismKind::Revolute { .. } => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3, Some(origin)),
     };
     let frame = physics.insert_body(RigidBodyBuilder::fixed());
     let body = physics.insert_body(
         RigidBodyBuilder::dynamic()
             .translation(to_rvector(&origin))
-            .additional_mass_properties(MassProperties::new(
-                to_rvector(&com),
-                m.mass as f32,
-                RVector::splat(inertia as f32),
-            ))
+            .additional_mass_properties(mass_properties(&(m.com - origin), m.mass, &m.inertia_tensor))
             .can_sleep(false),
     );
     let data = GenericJointBuilder::new(mask)
