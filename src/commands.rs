@@ -2,13 +2,14 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::atomic::Ordering;
 
 use crate::error::InputError;
+use crate::files::{NamedPath, check_outputs};
+pub use crate::interrupt::{interrupt_flag, interrupted_exit_code};
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
-use crate::scene::{Override, Scene};
+use crate::scene::{Override, Scene, UrdfSource};
 use crate::setup::Setup;
 use crate::sim::World;
 use crate::trace::TraceWriter;
@@ -19,8 +20,9 @@ pub const EXIT_OPENED: i32 = 0;
 pub const EXIT_NOT_OPENED: i32 = 1;
 /// Exit code of invalid input or usage.
 pub const EXIT_INPUT: i32 = 2;
-/// Exit code after Ctrl-C (128 + SIGINT).
-pub const EXIT_INTERRUPTED: i32 = 130;
+/// Exit code when an output could not be written in full (disk full, device
+/// error); after a signal it is 128 + its number, see [`interrupted_exit_code`].
+pub const EXIT_OUTPUT: i32 = 3;
 
 /// Writes a line to stdout; a reader that closed the pipe (`| head`) is not an error.
 pub fn emit(text: &str) {
@@ -31,6 +33,12 @@ pub fn emit(text: &str) {
 pub fn report_input_error(error: &InputError) -> i32 {
     eprintln!("error: {error}");
     EXIT_INPUT
+}
+
+/// Prints a failed output (`error: <path>: <flag>: <reason>`) and gives its exit code.
+pub fn report_output_error(error: &InputError) -> i32 {
+    eprintln!("error: {error}");
+    EXIT_OUTPUT
 }
 
 /// Parses `--set KEY=VALUE` arguments; a malformed one names the scene file.
@@ -50,17 +58,82 @@ pub fn prepare(scene: &Path, overrides: &[Override]) -> Result<Setup, InputError
     Setup::new(Scene::load(scene, overrides)?)
 }
 
-/// The Ctrl-C flag, installed once per process.
-pub fn interrupt_flag() -> Arc<AtomicBool> {
-    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
-    FLAG.get_or_init(|| {
-        let flag = Arc::new(AtomicBool::new(false));
-        let handler_flag = flag.clone();
-        // Without a handler Ctrl-C still stops the process, only less cleanly.
-        let _ = ctrlc::set_handler(move || handler_flag.store(true, Ordering::SeqCst));
-        flag
-    })
-    .clone()
+/// The files a run of `setup` reads, which no output may overwrite.
+pub fn input_files(setup: &Setup) -> Vec<NamedPath<'_>> {
+    let scene = &setup.scene;
+    let mut inputs = vec![NamedPath {
+        path: &scene.path,
+        name: "the scene",
+    }];
+    if let UrdfSource::File(urdf) = &scene.robot.urdf {
+        inputs.push(NamedPath {
+            path: urdf,
+            name: "robot.urdf",
+        });
+    }
+    inputs
+}
+
+/// One output of `run` (trace or recording) as an observer. A write error stops
+/// the run and is kept to be reported with the output's path and flag; a reader
+/// that closed its pipe (`--trace /dev/stdout | head`) ends the output quietly.
+struct Output<'a> {
+    observer: Box<dyn Observer + 'a>,
+    path: &'a Path,
+    flag: &'static str,
+    /// The reader went away: nothing more is written.
+    closed: bool,
+    failure: Option<String>,
+}
+
+impl<'a> Output<'a> {
+    fn new(observer: impl Observer + 'a, path: &'a Path, flag: &'static str) -> Self {
+        Output {
+            observer: Box::new(observer),
+            path,
+            flag,
+            closed: false,
+            failure: None,
+        }
+    }
+
+    fn forward(&mut self, write: impl FnOnce(&mut dyn Observer) -> std::io::Result<()>) -> std::io::Result<()> {
+        if self.closed {
+            return Ok(());
+        }
+        match write(self.observer.as_mut()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            Err(e) => {
+                self.failure = Some(e.to_string());
+                Err(e)
+            }
+            Ok(()) => Ok(()),
+        }
+    }
+
+    /// The output's write error in the contract's format.
+    fn error(&self) -> Option<InputError> {
+        let reason = self.failure.as_ref()?;
+        Some(InputError::new(self.path, self.flag, format!("cannot write: {reason}")))
+    }
+}
+
+impl Observer for Output<'_> {
+    fn start(&mut self, setup: &Setup, world: &World) -> std::io::Result<()> {
+        self.forward(|o| o.start(setup, world))
+    }
+    fn step(&mut self, sample: &StepSample, world: &World) -> std::io::Result<()> {
+        self.forward(|o| o.step(sample, world))
+    }
+    fn event(&mut self, t: f64, event: &Event) -> std::io::Result<()> {
+        self.forward(|o| o.event(t, event))
+    }
+    fn finish(&mut self, summary: &Summary) -> std::io::Result<()> {
+        self.forward(|o| o.finish(summary))
+    }
 }
 
 /// Options of `mechlab run`.
@@ -162,6 +235,8 @@ pub fn describe(summary: &Summary) -> String {
 
 /// `mechlab run`: returns the exit code.
 pub fn run_command(args: &RunArgs) -> i32 {
+    // From here on a signal ends the run cleanly instead of killing it.
+    let interrupt = interrupt_flag();
     let setup = match parse_overrides(&args.scene, &args.sets).and_then(|o| prepare(&args.scene, &o)) {
         Ok(setup) => setup,
         Err(e) => return report_input_error(&e),
@@ -171,42 +246,42 @@ pub fn run_command(args: &RunArgs) -> i32 {
     if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
         return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
     }
-    let mut trace = match &args.trace {
-        Some(path) => match TraceWriter::create(path) {
-            Ok(t) => Some(t),
+    let named = [(&args.trace, "--trace"), (&args.record, "--record")];
+    let outputs: Vec<NamedPath> = named
+        .iter()
+        .filter_map(|(path, name)| path.as_deref().map(|path| NamedPath { path, name }))
+        .collect();
+    if let Err(e) = check_outputs(&input_files(&setup), &outputs) {
+        return report_input_error(&e);
+    }
+    // Outputs are written under temporary names: one that fails leaves no file behind.
+    let mut writers: Vec<Output> = Vec::new();
+    if let Some(path) = &args.trace {
+        match TraceWriter::create(path) {
+            Ok(trace) => writers.push(Output::new(trace, path, "--trace")),
             Err(e) => return report_input_error(&InputError::new(path, "--trace", format!("cannot create: {e}"))),
-        },
-        None => None,
-    };
-    let mut recorder = match &args.record {
-        Some(path) => match Recorder::create(path, &setup, rate) {
-            Ok(r) => Some(r),
-            Err(e) => {
-                if let Some(trace) = &args.trace {
-                    let _ = std::fs::remove_file(trace);
-                }
-                return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
-            }
-        },
-        None => None,
-    };
+        }
+    }
+    if let Some(path) = &args.record {
+        match Recorder::create(path, &setup, rate) {
+            Ok(recorder) => writers.push(Output::new(recorder, path, "--record")),
+            Err(e) => return report_input_error(&InputError::new(path, e.flag(), e.to_string())),
+        }
+    }
     let mut progress = Progress::new(&setup);
-    let mut observers: Vec<&mut dyn Observer> = Vec::new();
-    if let Some(t) = trace.as_mut() {
-        observers.push(t);
-    }
-    if let Some(r) = recorder.as_mut() {
-        observers.push(r);
-    }
+    let mut observers: Vec<&mut dyn Observer> = writers.iter_mut().map(|w| w as &mut dyn Observer).collect();
     if let Some(p) = progress.as_mut() {
         observers.push(p);
     }
-    let interrupt = interrupt_flag();
-    let summary = match run(&setup, &mut Observers(observers), Some(&interrupt)) {
+    let result = run(&setup, &mut Observers(observers), Some(interrupt));
+    let summary = match result {
         Ok(summary) => summary,
         Err(e) => {
-            eprintln!("error: {}: output: {e}", args.scene.display());
-            return EXIT_INPUT;
+            let error = writers
+                .iter()
+                .find_map(Output::error)
+                .unwrap_or_else(|| InputError::new(&args.scene, "output", format!("cannot write: {e}")));
+            return report_output_error(&error);
         }
     };
     if args.json {
@@ -215,7 +290,7 @@ pub fn run_command(args: &RunArgs) -> i32 {
         emit(&describe(&summary));
     }
     if interrupt.load(Ordering::SeqCst) {
-        EXIT_INTERRUPTED
+        interrupted_exit_code()
     } else if summary.outcome == Outcome::Opened {
         EXIT_OPENED
     } else {

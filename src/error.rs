@@ -1,10 +1,10 @@
 //! Input errors: what a user wrote that mechlab cannot use.
 
+use std::fmt;
 use std::path::Path;
 
-/// A problem with user input, reported as `<file>: <key>: <reason>`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}: {key}: {reason}")]
+/// A problem with user input, reported as `<file>: <key>: <reason>` on one line.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct InputError {
     /// The file the input came from (as the user named it).
     pub file: String,
@@ -22,3 +22,31 @@ impl InputError {
         }
     }
 }
+
+/// Text with its control characters escaped (`\n`, `\u{1b}`), so that what a user
+/// wrote cannot break a message's line or drive the terminal.
+pub fn escaped(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {}: {}",
+            escaped(&self.file),
+            escaped(&self.key),
+            escaped(&self.reason)
+        )
+    }
+}
+
+impl std::error::Error for InputError {}

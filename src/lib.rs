@@ -5,6 +5,8 @@
 pub mod commands;
 pub mod control;
 pub mod error;
+pub mod files;
+pub mod interrupt;
 pub mod record;
 pub mod robot;
 pub mod run;

@@ -7,14 +7,15 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::control::impedance::JointImpedance;
+use crate::control::Measurement;
+use crate::control::impedance::{ImpedanceTorque, JointImpedance};
 use crate::control::strategy::{StrategyConfig, build_controller};
 use crate::control::task::transpose_pinv;
 use crate::control::{Controller, Diagnostics};
 use crate::robot::{JointVector, LinkPoses, NJ, RobotModel, forward_kinematics, tcp_jacobian};
 use crate::scene::strategy_name;
 use crate::setup::Setup;
-use crate::sim::World;
+use crate::sim::{MechanismState, World};
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -304,13 +305,28 @@ impl<'a> Run<'a> {
         let model = &self.setup.robot;
         let measured = self.world.measure();
         let before = self.world.mechanism_state();
-        let tick = self.controller.tick(&measured, &mut self.q_v);
-        let command = self.impedance.torque(model, &measured.q, &measured.qd, &self.q_v);
-        self.world.step(&command.torque);
+        // The controller's iterative solves need finite input: a state that is not
+        // finite ends the run here, before the controller or the physics see it.
+        let unusable = self.non_finite_state(&measured, &before);
+        let (controller_error, command) = if unusable.is_none() {
+            let tick = self.controller.tick(&measured, &mut self.q_v);
+            let command = self.impedance.torque(model, &measured.q, &measured.qd, &self.q_v);
+            self.world.step(&command.torque);
+            (tick.err().map(|e| e.to_string()), command)
+        } else {
+            let idle = ImpedanceTorque {
+                torque: JointVector::zeros(),
+                saturated: [false; NJ],
+            };
+            (None, idle)
+        };
         self.step += 1;
         let f_meas = self.world.grasp_force();
         let poses = forward_kinematics(model, &measured.q);
-        let f_est = estimated_force(model, &poses, &measured.q, &self.q_v, &self.impedance.stiffness);
+        let f_est = match unusable {
+            None => estimated_force(model, &poses, &measured.q, &self.q_v, &self.impedance.stiffness),
+            Some(_) => Vector3::repeat(f64::NAN),
+        };
         let sample = StepSample {
             step: self.step - 1,
             t,
@@ -329,8 +345,11 @@ impl<'a> Run<'a> {
             f_perp_meas: perpendicular(&f_meas, &before.tangent),
             diagnostics: *self.controller.diagnostics(),
         };
-        self.sum_sq_est += sample.f_perp_est.powi(2);
-        self.sum_sq_meas += sample.f_perp_meas.powi(2);
+        // The RMS covers the steps with finite forces (all but a diverging last one).
+        if sample.f_perp_est.is_finite() && sample.f_perp_meas.is_finite() {
+            self.sum_sq_est += sample.f_perp_est.powi(2);
+            self.sum_sq_meas += sample.f_perp_meas.powi(2);
+        }
         let force = self.grasp_force.push(&f_meas).norm();
         if force.is_finite() {
             self.peak = self.peak.max(force);
@@ -338,7 +357,10 @@ impl<'a> Run<'a> {
         for (i, saturated) in command.saturated.iter().enumerate() {
             self.saturated_steps[i] = if *saturated { self.saturated_steps[i] + 1 } else { 0 };
         }
-        let end = self.check(&sample, tick.err().map(|e| e.to_string()));
+        let end = match unusable {
+            Some(reason) => Some((Outcome::Diverged, Event::Diverged(reason))),
+            None => self.check(&sample, controller_error),
+        };
         (sample, end)
     }
 
@@ -348,7 +370,7 @@ impl<'a> Run<'a> {
         let model = &self.setup.robot;
         let after = self.world.mechanism_state();
         let t = self.step as f64 * scene.sim.dt;
-        if let Some(reason) = self.divergence(sample, after.position, after.velocity) {
+        if let Some(reason) = self.divergence(sample, &after) {
             return Some((Outcome::Diverged, Event::Diverged(reason)));
         }
         if let Some(error) = controller_error {
@@ -387,15 +409,27 @@ impl<'a> Run<'a> {
         None
     }
 
-    /// A reason if the state left what physics allows.
-    fn divergence(&self, sample: &StepSample, position: f64, velocity: f64) -> Option<String> {
+    /// A reason if the world's state, or what the robot senses of it, is not finite.
+    fn non_finite_state(&self, measured: &Measurement, mechanism: &MechanismState) -> Option<String> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let next = self.world.measure();
         if self.world.quarantined() {
             return Some("the physics engine disabled a body whose state became non-finite".into());
         }
-        if !finite(next.q.as_slice()) || !finite(next.qd.as_slice()) || !finite(&[position, velocity]) {
+        if !finite(measured.q.as_slice())
+            || !finite(measured.qd.as_slice())
+            || !finite(&[mechanism.position, mechanism.velocity])
+        {
             return Some("the joint or mechanism state became non-finite".into());
+        }
+        None
+    }
+
+    /// A reason if the state after a step left what physics allows.
+    fn divergence(&self, sample: &StepSample, after: &MechanismState) -> Option<String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let next = self.world.measure();
+        if let Some(reason) = self.non_finite_state(&next, after) {
+            return Some(reason);
         }
         if !finite(sample.q_v.as_slice()) || !finite(sample.tau.as_slice()) || !finite(sample.f_meas.as_slice()) {
             return Some("the commanded configuration, torques or grasp force became non-finite".into());
@@ -444,13 +478,19 @@ impl<'a> Run<'a> {
 }
 
 /// Runs a set-up scene to its end. `interrupt`, when set, stops the run cleanly
-/// (outcome `aborted`, reason "interrupted").
+/// (outcome `aborted`, reason "interrupted") before the next step.
 pub fn run(setup: &Setup, observer: &mut dyn Observer, interrupt: Option<&AtomicBool>) -> std::io::Result<Summary> {
     let started = Instant::now();
     let mut run = Run::new(setup);
     observer.start(setup, run.world())?;
     observer.event(0.0, &Event::StartPose)?;
     let (outcome, reason) = loop {
+        if interrupt.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+            let reason = "interrupted by the user".to_string();
+            let t = run.step as f64 * setup.scene.sim.dt;
+            observer.event(t, &Event::Aborted(reason.clone()))?;
+            break (Outcome::Aborted, Some(reason));
+        }
         let (sample, end) = run.advance();
         observer.step(&sample, run.world())?;
         let t = run.step as f64 * setup.scene.sim.dt;
@@ -464,11 +504,6 @@ pub fn run(setup: &Setup, observer: &mut dyn Observer, interrupt: Option<&Atomic
                 _ => None,
             };
             break (outcome, reason);
-        }
-        if interrupt.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
-            let reason = "interrupted by the user".to_string();
-            observer.event(t, &Event::Aborted(reason.clone()))?;
-            break (Outcome::Aborted, Some(reason));
         }
     };
     let summary = run.summary(outcome, reason, started.elapsed().as_secs_f64());

@@ -5,6 +5,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
+use crate::files::StagedFile;
 use crate::robot::NJ;
 use crate::run::{Observer, StepSample, Summary};
 use crate::sim::World;
@@ -45,19 +46,24 @@ pub fn header() -> Vec<String> {
     columns
 }
 
-/// Writes the trace as the run goes; every row is complete once written.
+/// Writes the trace as the run goes, under a temporary name; [`Observer::finish`]
+/// moves the complete file into place (an earlier file there stays until then).
 pub struct TraceWriter {
     csv: csv::Writer<BufWriter<File>>,
+    /// The file `csv` writes to, moved into place when complete.
+    staged: StagedFile,
     field: String,
 }
 
 impl TraceWriter {
-    /// Creates (truncates) `path` and writes the header.
+    /// Starts the trace for `path` and writes the header.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let mut csv = csv::Writer::from_writer(BufWriter::new(File::create(path)?));
+        let staged = StagedFile::create(path)?;
+        let mut csv = csv::Writer::from_writer(BufWriter::new(staged.handle()?));
         csv.write_record(header())?;
         Ok(TraceWriter {
             csv,
+            staged,
             field: String::with_capacity(32),
         })
     }
@@ -96,6 +102,7 @@ impl Observer for TraceWriter {
     }
 
     fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
-        self.csv.flush()
+        self.csv.flush()?;
+        self.staged.commit()
     }
 }

@@ -9,9 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use mechlab::run::{NoObserver, Outcome, run};
+use mechlab::record::{DEFAULT_RATE_HZ, Recorder};
+use mechlab::run::{NoObserver, Observers, Outcome, run};
 use mechlab::scene::Scene;
 use mechlab::setup::Setup;
+use mechlab::trace::TraceWriter;
 use proptest::prelude::*;
 
 /// Each file in tests/invalid names, on its first line, the key its error must name.
@@ -97,31 +99,19 @@ fn an_unstable_simulation_stops_as_diverged_with_a_complete_trace_and_recording(
     let dir = scratch("diverged");
     let trace = dir.join("trace.csv");
     let rrd = dir.join("run.rrd");
-    let scene = root().join("scenes/drawer_vertical.toml");
-    let (code, stdout, stderr) = mechlab(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--json",
-        "--trace",
-        trace.to_str().unwrap(),
-        "--record",
-        rrd.to_str().unwrap(),
-        "--set",
-        "robot.stiffness=5000",
-        "--set",
-        "sim.dt=0.01",
-        "--set",
-        "stop.max_force=1e9",
-    ]);
-    assert_eq!(code, 1, "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(summary["outcome"], "diverged", "{summary}");
+    // Scenes may not set a period this long (sim.dt is validated up to 0.002 s):
+    // set past validation, it makes the stiff arm diverge.
+    let mut unstable = setup("drawer_vertical.toml", &["robot.stiffness=5000", "stop.max_force=1e9"]);
+    unstable.scene.sim.dt = 0.01;
+    let mut trace_writer = TraceWriter::create(&trace).unwrap();
+    let mut recorder = Recorder::create(&rrd, &unstable, DEFAULT_RATE_HZ).unwrap();
+    let summary = run(&unstable, &mut Observers(vec![&mut trace_writer, &mut recorder]), None).unwrap();
+    assert_eq!(summary.outcome, Outcome::Diverged, "{summary:?}");
     assert!(
-        summary["abort_reason"].as_str().is_some_and(|r| !r.is_empty()),
-        "{summary}"
+        summary.abort_reason.as_ref().is_some_and(|r| !r.is_empty()),
+        "{summary:?}"
     );
-    let steps = summary["steps"].as_u64().unwrap();
+    let steps = summary.steps;
     assert_eq!(trace_rows(&trace).len() as u64, steps);
     assert_recording_complete(&rrd, steps, "diverged: ");
 }

@@ -9,8 +9,10 @@
 mod plots;
 mod scene;
 
+use std::io::BufWriter;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
 
 use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
@@ -18,11 +20,15 @@ use rerun::blueprint::{
     Vertical,
 };
 use rerun::components::TextLogLevel;
-use rerun::sink::{FileSinkError, MemorySinkStorage};
+use rerun::external::re_build_info::CrateVersion;
+use rerun::external::re_log_encoding::{Encoder, EncodingOptions};
+use rerun::log::LogMsg;
+use rerun::sink::{LogSink, MemorySinkStorage, SinkFlushError};
 use rerun::{
     Color, EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamError, Rgba32, TextLog, TimeColumn,
 };
 
+use crate::files::StagedFile;
 use crate::robot::RobotModel;
 use crate::run::{Event, Observer, StepSample, Summary};
 use crate::scene::strategy_name;
@@ -57,7 +63,7 @@ pub enum RecordError {
     #[error("cannot create: {0}")]
     Create(std::io::Error),
     #[error(transparent)]
-    Stream(RecordingStreamError),
+    Stream(#[from] RecordingStreamError),
 }
 
 impl RecordError {
@@ -70,13 +76,61 @@ impl RecordError {
     }
 }
 
-impl From<RecordingStreamError> for RecordError {
-    fn from(error: RecordingStreamError) -> Self {
-        match error {
-            RecordingStreamError::FileSink(FileSinkError::CreateFile { source, .. }) => RecordError::Create(source),
-            other => RecordError::Stream(other),
+/// A recording file being written, shared by the stream's sink and the recorder.
+struct RrdFile {
+    /// `None` once finished.
+    encoder: Option<Encoder<BufWriter<StagedFile>>>,
+    /// The first write error; what comes after it is dropped.
+    error: Option<String>,
+}
+
+fn lock(file: &Mutex<RrdFile>) -> MutexGuard<'_, RrdFile> {
+    file.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// The stream's sink: encodes every message into the staged file and keeps the
+/// first write error (Rerun's own file sink only logs it).
+struct RrdSink(Arc<Mutex<RrdFile>>);
+
+impl LogSink for RrdSink {
+    fn send(&self, message: LogMsg) {
+        let mut guard = lock(&self.0);
+        let file = &mut *guard;
+        if let (None, Some(encoder)) = (&file.error, file.encoder.as_mut())
+            && let Err(e) = encoder.append(&message)
+        {
+            file.error = Some(e.to_string());
         }
     }
+
+    fn flush_blocking(&self, _timeout: Duration) -> Result<(), SinkFlushError> {
+        let mut guard = lock(&self.0);
+        let file = &mut *guard;
+        if let (None, Some(encoder)) = (&file.error, file.encoder.as_mut())
+            && let Err(e) = encoder.flush_blocking()
+        {
+            file.error = Some(e.to_string());
+        }
+        match &file.error {
+            Some(error) => Err(SinkFlushError::failed(error.clone())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Ends the file with Rerun's footer and moves it into place, or gives its write error.
+fn finish_file(file: &Mutex<RrdFile>) -> std::io::Result<()> {
+    let mut file = lock(file);
+    if let Some(error) = &file.error {
+        return Err(std::io::Error::other(error.clone()));
+    }
+    let mut encoder = file
+        .encoder
+        .take()
+        .ok_or_else(|| std::io::Error::other("the recording is already finished"))?;
+    encoder.finish().map_err(io_error)?;
+    let buffered = encoder.into_inner().map_err(io_error)?;
+    buffered.into_inner().map_err(|e| e.into_error())?.commit()
 }
 
 /// The `sim_time` and `step` of buffered rows.
@@ -117,6 +171,8 @@ fn io_error(error: impl std::error::Error + Send + Sync + 'static) -> std::io::E
 pub struct Recorder {
     /// `None` once finished.
     stream: Option<RecordingStream>,
+    /// The file written, `None` for a recording in memory.
+    file: Option<Arc<Mutex<RrdFile>>>,
     robot: Arc<RobotModel>,
     dt: f64,
     /// The 3D state is logged every this many steps.
@@ -135,9 +191,25 @@ const FRAME_BATCH: usize = 128;
 
 impl Recorder {
     /// A recording of `setup`'s run into the file `path`, the 3D state at `rate_hz`.
+    /// It is written under a temporary name and moved into place by [`Observer::finish`].
     pub fn create(path: &Path, setup: &Setup, rate_hz: f64) -> Result<Self, RecordError> {
-        let stream = builder(setup, rate_hz)?.save(path)?;
-        Ok(Recorder::new(stream, setup, rate_hz))
+        let builder = builder(setup, rate_hz)?;
+        let staged = StagedFile::create(path).map_err(RecordError::Create)?;
+        let encoder = Encoder::new_eager(
+            CrateVersion::LOCAL,
+            EncodingOptions::PROTOBUF_COMPRESSED,
+            BufWriter::new(staged),
+        )
+        .map_err(|e| RecordError::Create(io_error(e)))?;
+        let file = Arc::new(Mutex::new(RrdFile {
+            encoder: Some(encoder),
+            error: None,
+        }));
+        let stream = builder.buffered()?;
+        stream.set_sink(Box::new(RrdSink(file.clone())));
+        let mut recorder = Recorder::new(stream, setup, rate_hz);
+        recorder.file = Some(file);
+        Ok(recorder)
     }
 
     /// A recording kept in memory (for tests): the messages are in the returned storage.
@@ -151,6 +223,7 @@ impl Recorder {
         let dt = setup.scene.sim.dt;
         Recorder {
             stream: Some(stream),
+            file: None,
             robot: setup.robot.clone(),
             dt,
             frame_every: ((1.0 / (rate_hz * dt)).round() as u64).max(1),
@@ -162,8 +235,17 @@ impl Recorder {
         }
     }
 
+    /// The file's first write error, if one is known now (not waiting for the sink).
+    fn write_error(&self) -> std::io::Result<()> {
+        match self.file.as_ref().and_then(|file| file.try_lock().ok()) {
+            Some(file) => file.error.clone().map_or(Ok(()), |e| Err(std::io::Error::other(e))),
+            None => Ok(()),
+        }
+    }
+
     /// Records the pending 3D state, if any, at its time; sends a full batch of frames.
     fn record_pending_frame(&mut self) -> std::io::Result<()> {
+        self.write_error()?;
         let Some((steps, frame)) = self.pending.take() else {
             return Ok(());
         };
@@ -275,14 +357,19 @@ impl Observer for Recorder {
             .map_err(io_error)
     }
 
-    /// Sends what is buffered and closes the recording, so the file is complete.
+    /// Sends what is buffered and closes the recording; the file is then complete
+    /// and in place.
     fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
         self.record_pending_frame()?;
         let stream = open(&self.stream)?;
         self.frames.send(stream, &self.moving).map_err(io_error)?;
         self.plots.send(stream).map_err(io_error)?;
         stream.flush_blocking().map_err(io_error)?;
+        // Dropping the stream joins its sending thread: every message is in the file.
         self.stream = None;
-        Ok(())
+        match &self.file {
+            Some(file) => finish_file(file),
+            None => Ok(()),
+        }
     }
 }

@@ -52,7 +52,7 @@ fn all_finite(values: &[f64]) -> bool {
 
 /// Reads `path` and extracts the chain from its root to `tcp_link`, placed at `base` in the world.
 pub fn load_robot(path: &Path, tcp_link: &str, base: Isometry3<f64>) -> Result<RobotModel, UrdfProblem> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::files::read_capped(path, crate::files::MAX_URDF_BYTES)
         .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
     let urdf = urdf_rs::read_from_string(&text)
         .map_err(|e| problem(UrdfKey::File, format!("{} is not valid URDF: {e}", path.display())))?;

@@ -12,8 +12,30 @@ use toml::{Table, Value};
 use crate::control::estimator::EstimatorKind;
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use crate::error::InputError;
+use crate::files::{MAX_SCENE_BYTES, read_capped};
 use crate::robot::{JointVector, NJ};
-use reader::{Section, dotted};
+use reader::{Section, dotted, shown};
+
+/// The range of `sim.dt` [s]. Every bundled scene opens at every period up to
+/// 0.004 s; at 0.005 s two of them stop on a torque limit, at 0.01 s all fail.
+pub const DT_RANGE: (f64, f64) = (1e-4, 0.002);
+/// Positions (handle, hinge, robot base, range ends) lie within this of the origin
+/// [m]: there f32, in which the physics engine computes, still resolves 8 um.
+pub const MAX_POSITION: f64 = 100.0;
+/// Angles (`robot.base_rpy`, `robot.initial_q`) lie within one turn of zero [rad].
+pub const MAX_ANGLE: f64 = std::f64::consts::TAU;
+/// `mechanism.mass` [kg]: below 1 g or above 10 t the engine's f32 mass ratios lose meaning.
+pub const MASS_RANGE: (f64, f64) = (1e-3, 1e4);
+/// `mechanism.inertia` at most [kg m^2].
+pub const MAX_INERTIA: f64 = 1e9;
+/// Friction, damping, spring, latch release, grasp stiffness and damping at most
+/// (in their units): far beyond any household mechanism, well inside f32.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+/// `robot.stiffness` [N m/rad].
+pub const STIFFNESS_RANGE: (f64, f64) = (1.0, 1e5);
+/// The smallest opening a run may aim at [m or rad] (`stop.opening`, the range end):
+/// ten times the tolerance within which a mechanism counts as open.
+pub const MIN_TRAVEL: f64 = 1e-3;
 
 /// The bundled KUKA LWR 4+ description, used when a scene names no URDF.
 pub const BUNDLED_URDF: &str = include_str!("../../assets/lwr4/lwr4.urdf");
@@ -220,9 +242,7 @@ impl Override {
             .split_once('=')
             .ok_or_else(|| format!("`{text}` is not KEY=VALUE"))?;
         let key = key.trim();
-        if key.is_empty() || key.split('.').any(str::is_empty) {
-            return Err(format!("`{key}` is not a dotted key"));
-        }
+        key_parts(key)?;
         Ok(Override {
             key: key.to_string(),
             value: parse_value(value.trim()),
@@ -230,28 +250,50 @@ impl Override {
     }
 }
 
-/// A TOML value, or the text itself as a string when it is not one.
+/// Exactly one TOML value, or else the text itself as a string (so that
+/// `5\n[other]\nx = 1` is a string, not 5 with the rest dropped).
 pub fn parse_value(text: &str) -> Value {
-    format!("v = {text}")
-        .parse::<Table>()
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| Value::String(text.to_string()))
+    match format!("v = {text}").parse::<Table>() {
+        Ok(mut table) if table.len() == 1 => table.remove("v").expect("the one key"),
+        _ => Value::String(text.to_string()),
+    }
 }
 
-/// Sets `key` (dotted) in `table`, creating tables on the way.
+/// The parts of a dotted key as TOML reads them: `a.b`, `"a".b`, and `a."b.c"`
+/// (two parts, the second with a dot in it).
+pub fn key_parts(key: &str) -> Result<Vec<String>, String> {
+    let not_a_key = || format!("`{key}` is not a dotted key");
+    let table: Table = format!("{key} = 0").parse().map_err(|_| not_a_key())?;
+    let mut parts = Vec::new();
+    let mut current = &table;
+    loop {
+        let mut entries = current.iter();
+        let (Some((part, value)), None) = (entries.next(), entries.next()) else {
+            return Err(not_a_key());
+        };
+        parts.push(part.clone());
+        match value {
+            Value::Table(inner) => current = inner,
+            Value::Integer(0) => return Ok(parts),
+            _ => return Err(not_a_key()),
+        }
+    }
+}
+
+/// Sets `key` (dotted, as TOML reads it) in `table`, creating tables on the way.
 fn set_key(table: &mut Table, key: &str, value: Value) -> Result<(), String> {
-    let mut parts = key.split('.').peekable();
+    let parts = key_parts(key)?;
+    let mut parts = parts.iter().peekable();
     let mut current = table;
     let mut path = String::new();
     while let Some(part) = parts.next() {
         path = dotted(&path, part);
         if parts.peek().is_none() {
-            current.insert(part.to_string(), value);
+            current.insert(part.clone(), value);
             return Ok(());
         }
         let entry = current
-            .entry(part.to_string())
+            .entry(part.clone())
             .or_insert_with(|| Value::Table(Table::new()));
         current = match entry {
             Value::Table(t) => t,
@@ -364,7 +406,7 @@ impl Scene {
                 if values.is_empty() {
                     return Err(InputError::new(path, key_name, "needs at least one value"));
                 }
-                if key.starts_with("sweep") {
+                if key_parts(key).is_ok_and(|parts| parts[0] == "sweep") {
                     return Err(InputError::new(path, key_name, "cannot sweep over the sweep table"));
                 }
                 sweep.push((key.clone(), values.clone()));
@@ -414,9 +456,9 @@ pub fn read_table(path: &Path) -> Result<Table, InputError> {
     parse_toml(path, &read_text(path)?)
 }
 
-/// Reads a scene file's text.
+/// Reads a scene file's text (at most [`MAX_SCENE_BYTES`]).
 pub fn read_text(path: &Path) -> Result<String, InputError> {
-    std::fs::read_to_string(path).map_err(|e| InputError::new(path, "file", format!("cannot read: {e}")))
+    read_capped(path, MAX_SCENE_BYTES).map_err(|e| InputError::new(path, "file", format!("cannot read: {e}")))
 }
 
 /// Applies `--set` overrides (or one sweep run's values) to a scene table.
@@ -444,26 +486,25 @@ pub fn parse_toml(path: &Path, text: &str) -> Result<Table, InputError> {
 }
 
 fn read_sim(s: &Section) -> Result<SimSettings, InputError> {
-    let dt = s.positive("dt")?.unwrap_or(0.001);
-    if !(1e-4..=0.01).contains(&dt) {
-        return Err(s.error("dt", format!("{dt} s is outside the supported range 0.0001 to 0.01 s")));
-    }
-    let duration = s.required("duration", s.positive("duration")?)?;
-    if duration > 3600.0 {
-        return Err(s.error(
-            "duration",
-            format!("{duration} s is more than the 3600 s a run may take"),
-        ));
-    }
+    let dt = s
+        .within("dt", DT_RANGE.0, DT_RANGE.1, " s (the supported periods)")?
+        .unwrap_or(0.001);
+    let duration = s.required(
+        "duration",
+        s.within("duration", dt, 3600.0, " s (one period sim.dt to an hour)")?,
+    )?;
     let gravity = s.vector3("gravity")?.unwrap_or(Vector3::new(0.0, 0.0, -9.81));
     if gravity.norm() > 100.0 {
-        return Err(s.error("gravity", format!("|g| = {:.1} m/s^2 is not plausible", gravity.norm())));
+        return Err(s.error(
+            "gravity",
+            format!("|g| = {} m/s^2 is not plausible", shown(gravity.norm())),
+        ));
     }
     let iterations = s.positive("solver_iterations")?.unwrap_or(1.0);
     if iterations.fract() != 0.0 || iterations > 64.0 {
         return Err(s.error(
             "solver_iterations",
-            format!("must be a whole number from 1 to 64, not {iterations}"),
+            format!("must be a whole number from 1 to 64, not {}", shown(iterations)),
         ));
     }
     Ok(SimSettings {
@@ -488,21 +529,29 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         Some(file) if file.trim().is_empty() => return Err(s.error("urdf", "must name a file")),
         Some(file) => UrdfSource::File(path.parent().unwrap_or(Path::new("")).join(file)),
     };
-    let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
-    let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
+    let base_position = s
+        .bounded_vector3("base_position", MAX_POSITION, " m")?
+        .unwrap_or_else(Vector3::zeros);
+    let rpy = s
+        .bounded_vector3("base_rpy", MAX_ANGLE, " rad")?
+        .unwrap_or_else(Vector3::zeros);
     let initial_q = s.required("initial_q", s.fixed_numbers("initial_q", NJ)?)?;
+    if let Some(q) = initial_q.iter().find(|q| q.abs() > MAX_ANGLE) {
+        return Err(s.out_of_range("initial_q", *q, -MAX_ANGLE, MAX_ANGLE, " rad"));
+    }
     let stiffness = match s.table().get("stiffness") {
         None => return Err(s.error("stiffness", "missing required key")),
         Some(Value::Array(_)) => s.numbers("stiffness")?.expect("present"),
         Some(_) => vec![s.number("stiffness")?.expect("present")],
     };
     let stiffness = joint_vector(s, "stiffness", stiffness)?;
-    if let Some(k) = stiffness.iter().find(|k| **k <= 0.0 || **k > 1e5) {
-        return Err(s.error("stiffness", format!("{k} N m/rad is outside (0, 100000]")));
+    let (lowest, highest) = STIFFNESS_RANGE;
+    if let Some(k) = stiffness.iter().find(|k| !(lowest..=highest).contains(*k)) {
+        return Err(s.out_of_range("stiffness", *k, lowest, highest, " N m/rad"));
     }
     let damping_ratio = s.non_negative("damping_ratio")?.unwrap_or(0.7);
     if damping_ratio > 10.0 {
-        return Err(s.error("damping_ratio", format!("{damping_ratio} is above 10")));
+        return Err(s.error("damping_ratio", format!("{} is above 10", shown(damping_ratio))));
     }
     let tcp_link = s.string("tcp_link")?.unwrap_or_else(|| "tcp".to_string());
     Ok(RobotSettings {
@@ -518,10 +567,11 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
 
 fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
     let kind = s.required("kind", s.choice("kind", &[("prismatic", false), ("revolute", true)])?)?;
+    s.only_where(kind, &["hinge", "inertia"], "revolute mechanisms")?;
     let axis = s.required("axis", s.direction("axis")?)?;
-    let hinge = s.vector3("hinge")?;
-    let handle = s.required("handle", s.vector3("handle")?)?;
-    let mass = s.required("mass", s.positive("mass")?)?;
+    let hinge = s.bounded_vector3("hinge", MAX_POSITION, " m")?;
+    let handle = s.required("handle", s.bounded_vector3("handle", MAX_POSITION, " m")?)?;
+    let mass = s.required("mass", s.within("mass", MASS_RANGE.0, MASS_RANGE.1, " kg")?)?;
     let kind = if kind {
         MechanismKind::Revolute {
             hinge: s.required("hinge", hinge)?,
@@ -531,8 +581,14 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
     };
     let range = s.required("range", s.fixed_numbers("range", 2)?)?;
     let range = [range[0], range[1]];
+    if let Some(x) = range.iter().find(|x| x.abs() > MAX_POSITION) {
+        return Err(s.out_of_range("range", *x, -MAX_POSITION, MAX_POSITION, ""));
+    }
     if range[0] >= range[1] {
-        return Err(s.error("range", format!("[{}, {}] is reversed or empty", range[0], range[1])));
+        return Err(s.error(
+            "range",
+            format!("[{}, {}] is reversed or empty", shown(range[0]), shown(range[1])),
+        ));
     }
     if range[0] > 0.0 || range[1] <= 0.0 {
         return Err(s.error(
@@ -540,6 +596,13 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
             "must contain the closed position 0 with room to open (lower <= 0 < upper)",
         ));
     }
+    if range[1] < MIN_TRAVEL {
+        return Err(s.error(
+            "range",
+            format!("opens by {} only; the least travel is {MIN_TRAVEL}", shown(range[1])),
+        ));
+    }
+    let magnitude = |key: &str| s.within(key, 0.0, MAX_MAGNITUDE, "");
     let mut mechanism = Mechanism {
         kind,
         axis,
@@ -547,12 +610,12 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
         mass,
         inertia: 0.0,
         range,
-        friction: s.non_negative("friction")?.unwrap_or(0.0),
-        damping: s.non_negative("damping")?.unwrap_or(0.0),
-        spring: s.non_negative("spring")?.unwrap_or(0.0),
+        friction: magnitude("friction")?.unwrap_or(0.0),
+        damping: magnitude("damping")?.unwrap_or(0.0),
+        spring: magnitude("spring")?.unwrap_or(0.0),
         latch: None,
     };
-    let inertia = s.non_negative("inertia")?.unwrap_or(0.0);
+    let inertia = s.within("inertia", 0.0, MAX_INERTIA, " kg m^2")?.unwrap_or(0.0);
     if let MechanismKind::Revolute { .. } = kind {
         if range[1] - range[0] > std::f64::consts::TAU {
             return Err(s.error("range", "a revolute range may span at most one turn (2 pi rad)"));
@@ -571,20 +634,25 @@ fn read_mechanism(s: &Section) -> Result<Mechanism, InputError> {
             return Err(s.error(
                 "inertia",
                 format!(
-                    "{inertia} kg m^2 is less than mass * r^2 / 4 = {minimum:.4}, impossible with the centre of mass halfway to the handle"
+                    "{} kg m^2 is less than mass * r^2 / 4 = {minimum:.4}, impossible with the centre of mass halfway to the handle",
+                    shown(inertia)
                 ),
             ));
         }
-    } else if inertia != 0.0 {
-        return Err(s.error("inertia", "applies to revolute mechanisms only"));
+        if mechanism.inertia > MAX_INERTIA {
+            return Err(s.out_of_range("inertia", mechanism.inertia, minimum, MAX_INERTIA, " kg m^2"));
+        }
     }
     if let Some(latch) = s.section("latch", &["release", "engage"])? {
         let release = latch.required("release", latch.positive("release")?)?;
+        if release > MAX_MAGNITUDE {
+            return Err(latch.out_of_range("release", release, 0.0, MAX_MAGNITUDE, ""));
+        }
         let engage = latch.required("engage", latch.positive("engage")?)?;
         if engage >= range[1] {
             return Err(latch.error(
                 "engage",
-                format!("{engage} must be less than the range end {}", range[1]),
+                format!("{} must be less than the range end {}", shown(engage), shown(range[1])),
             ));
         }
         mechanism.latch = Some(Latch { release, engage });
@@ -596,10 +664,21 @@ fn read_grasp(s: &Section, mechanism: &Mechanism) -> Result<Grasp, InputError> {
     let compliant = s
         .choice("kind", &[("rigid", false), ("compliant", true)])?
         .unwrap_or(false);
-    let linear = s.positive("linear_stiffness")?;
-    let angular = s.positive("angular_stiffness")?;
-    let linear_damping = s.non_negative("linear_damping")?;
-    let angular_damping = s.non_negative("angular_damping")?;
+    let keys = [
+        "linear_stiffness",
+        "angular_stiffness",
+        "linear_damping",
+        "angular_damping",
+    ];
+    s.only_where(compliant, &keys, "compliant grasps")?;
+    let stiffness = |key: &str| match s.positive(key)? {
+        Some(k) if k > MAX_MAGNITUDE => Err(s.out_of_range(key, k, 0.0, MAX_MAGNITUDE, "")),
+        other => Ok(other),
+    };
+    let linear = stiffness("linear_stiffness")?;
+    let angular = stiffness("angular_stiffness")?;
+    let linear_damping = s.within("linear_damping", 0.0, MAX_MAGNITUDE, "")?;
+    let angular_damping = s.within("angular_damping", 0.0, MAX_MAGNITUDE, "")?;
     let kind = if compliant {
         let linear_stiffness = s.required("linear_stiffness", linear)?;
         let angular_stiffness = s.required("angular_stiffness", angular)?;
@@ -651,6 +730,11 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
             let velocity = e
                 .choice("kind", &[(FIXED_ESTIMATOR, false), (VELOCITY_FILTER_ESTIMATOR, true)])?
                 .unwrap_or(false);
+            e.only_where(
+                velocity,
+                &["time_constant", "min_speed"],
+                "the velocity_filter estimator",
+            )?;
             let time_constant = e.positive("time_constant")?.unwrap_or(0.05);
             let min_speed = e.positive("min_speed")?.unwrap_or(0.005);
             let direction = e.direction("direction")?.unwrap_or_else(|| mechanism.tangent_at(0.0));
@@ -679,13 +763,13 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
 
 fn read_stop(s: &Section, mechanism: &Mechanism) -> Result<StopSettings, InputError> {
     let opening = s.number("opening")?.unwrap_or(mechanism.range[1]);
-    if opening <= 0.0 || opening > mechanism.range[1] {
-        return Err(s.error(
+    if !(MIN_TRAVEL..=mechanism.range[1]).contains(&opening) {
+        return Err(s.out_of_range(
             "opening",
-            format!(
-                "{opening} is outside the mechanism's opening range (0, {}]",
-                mechanism.range[1]
-            ),
+            opening,
+            MIN_TRAVEL,
+            mechanism.range[1],
+            " (the least travel to the range end)",
         ));
     }
     let max_force = s.positive("max_force")?.unwrap_or(100.0);

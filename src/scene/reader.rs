@@ -42,6 +42,16 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// A number for a message: as written for ordinary magnitudes, in exponent form
+/// for tiny and huge ones (`1e308`, not 309 digits).
+pub fn shown(x: f64) -> String {
+    if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Joins a table prefix and a key into a dotted key.
 pub(super) fn dotted(prefix: &str, key: &str) -> String {
     if prefix.is_empty() {
@@ -104,7 +114,7 @@ impl<'a> Section<'a> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(self.error(key, format!("must be a finite number, not {x}")))
+            Err(self.error(key, format!("must be a finite number, not {}", shown(x))))
         }
     }
 
@@ -116,7 +126,7 @@ impl<'a> Section<'a> {
     /// A number > 0.
     pub fn positive(&self, key: &str) -> Result<Option<f64>, InputError> {
         match self.number(key)? {
-            Some(x) if x <= 0.0 => Err(self.error(key, format!("must be positive, not {x}"))),
+            Some(x) if x <= 0.0 => Err(self.error(key, format!("must be positive, not {}", shown(x)))),
             other => Ok(other),
         }
     }
@@ -124,8 +134,42 @@ impl<'a> Section<'a> {
     /// A number >= 0.
     pub fn non_negative(&self, key: &str) -> Result<Option<f64>, InputError> {
         match self.number(key)? {
-            Some(x) if x < 0.0 => Err(self.error(key, format!("must not be negative, not {x}"))),
+            Some(x) if x < 0.0 => Err(self.error(key, format!("must not be negative, not {}", shown(x)))),
             other => Ok(other),
+        }
+    }
+
+    /// A number from `lower` to `upper` (`unit` for the message).
+    pub fn within(&self, key: &str, lower: f64, upper: f64, unit: &str) -> Result<Option<f64>, InputError> {
+        match self.number(key)? {
+            Some(x) if !(lower..=upper).contains(&x) => Err(self.out_of_range(key, x, lower, upper, unit)),
+            other => Ok(other),
+        }
+    }
+
+    /// "`x` is outside [lower, upper] unit".
+    pub fn out_of_range(&self, key: &str, x: f64, lower: f64, upper: f64, unit: &str) -> InputError {
+        self.error(
+            key,
+            format!("{} is outside [{}, {}]{unit}", shown(x), shown(lower), shown(upper)),
+        )
+    }
+
+    /// A 3-vector whose elements lie within `limit` of zero (positions in the world).
+    pub fn bounded_vector3(&self, key: &str, limit: f64, unit: &str) -> Result<Option<Vector3<f64>>, InputError> {
+        let v = self.vector3(key)?;
+        if let Some(x) = v.iter().flat_map(|v| v.iter()).find(|x| x.abs() > limit) {
+            return Err(self.out_of_range(key, *x, -limit, limit, unit));
+        }
+        Ok(v)
+    }
+
+    /// Refuses the `keys` present when they do not apply (`applies` false): a key
+    /// for one kind of mechanism, grasp or estimator is an error on another, never ignored.
+    pub fn only_where(&self, applies: bool, keys: &[&str], scope: &str) -> Result<(), InputError> {
+        match keys.iter().find(|k| !applies && self.table.contains_key(**k)) {
+            Some(key) => Err(self.error(key, format!("applies to {scope} only"))),
+            None => Ok(()),
         }
     }
 
@@ -159,12 +203,13 @@ impl<'a> Section<'a> {
         Ok(self.fixed_numbers(key, 3)?.map(|v| Vector3::new(v[0], v[1], v[2])))
     }
 
-    /// A non-zero 3-vector, normalised.
+    /// A non-zero 3-vector, normalised. It is scaled by its largest element first,
+    /// so that neither huge nor tiny elements overflow or vanish in the norm.
     pub fn direction(&self, key: &str) -> Result<Option<nalgebra::Unit<Vector3<f64>>>, InputError> {
         match self.vector3(key)? {
             None => Ok(None),
-            Some(v) if v.norm() < 1e-9 => Err(self.error(key, "must be a non-zero direction")),
-            Some(v) => Ok(Some(nalgebra::Unit::new_normalize(v))),
+            Some(v) if v.amax() == 0.0 => Err(self.error(key, "must be a non-zero direction")),
+            Some(v) => Ok(Some(nalgebra::Unit::new_normalize(v / v.amax()))),
         }
     }
 

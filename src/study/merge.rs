@@ -3,10 +3,13 @@
 
 use std::path::PathBuf;
 
-use crate::commands::{EXIT_OPENED, report_input_error};
+use crate::commands::{EXIT_OPENED, EXIT_OUTPUT, report_input_error};
 use crate::error::InputError;
+use crate::files::same_file;
 use crate::study::plan::Shard;
-use crate::study::store::{MANIFEST, Manifest, Results, SERIES, StagedDir, SweepDir, run_list, series_path};
+use crate::study::store::{
+    MANIFEST, Manifest, Results, SERIES, StagedDir, SweepDir, default_dir_name, run_list, series_path,
+};
 use crate::study::sweep::print_runs;
 
 /// Options of `mechlab merge`.
@@ -17,6 +20,18 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Why a merge did not happen: bad shards (exit 2) or an output that could not be written (3).
+enum MergeError {
+    Input(InputError),
+    Output(InputError),
+}
+
+impl From<InputError> for MergeError {
+    fn from(error: InputError) -> Self {
+        MergeError::Input(error)
+    }
+}
+
 /// `mechlab merge`: returns the exit code.
 pub fn merge_command(args: &MergeArgs) -> i32 {
     match merge(args) {
@@ -24,11 +39,15 @@ pub fn merge_command(args: &MergeArgs) -> i32 {
             print_runs(&dir);
             EXIT_OPENED
         }
-        Err(e) => report_input_error(&e),
+        Err(MergeError::Input(e)) => report_input_error(&e),
+        Err(MergeError::Output(e)) => {
+            report_input_error(&e);
+            EXIT_OUTPUT
+        }
     }
 }
 
-fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
+fn merge(args: &MergeArgs) -> Result<SweepDir, MergeError> {
     let shards = args
         .dirs
         .iter()
@@ -44,16 +63,29 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
                     "is not a shard of the same sweep as {}: they differ in {difference}",
                     first.path.display()
                 ),
-            ));
+            )
+            .into());
         }
     }
     check_coverage(&shards)?;
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", first.manifest.scene_name)));
+        .unwrap_or_else(|| PathBuf::from(default_dir_name(&first.manifest.scene_name)));
+    if let Some(shard) = shards.iter().find(|shard| same_file(&out, &shard.path)) {
+        return Err(InputError::new(
+            &out,
+            "--out",
+            format!(
+                "is the input shard {}; merge into another directory",
+                shard.path.display()
+            ),
+        )
+        .into());
+    }
     let staged = StagedDir::create(&out, "--out")?;
-    let cannot_write = |e: std::io::Error| InputError::new(&out, "--out", format!("cannot write: {e}"));
+    let cannot_write =
+        |e: std::io::Error| MergeError::Output(InputError::new(&out, "--out", format!("cannot write: {e}")));
     std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
     let mut rows = Vec::new();
     for shard in &shards {
@@ -77,8 +109,11 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
         rows: rows.into_iter().map(|(_, row)| row).collect(),
         ..first.results.clone()
     };
+    let mut digests: Vec<_> = shards.iter().flat_map(|s| s.manifest.digests.clone()).collect();
+    digests.sort_by_key(|d| d.run);
     let manifest = Manifest {
         shard: Shard::WHOLE,
+        digests,
         ..first.manifest.clone()
     };
     results
@@ -86,7 +121,7 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
         .and_then(|()| manifest.write(staged.path()))
         .and_then(|()| staged.commit())
         .map_err(cannot_write)?;
-    SweepDir::open(&out)
+    Ok(SweepDir::open(&out)?)
 }
 
 /// Every run of the product in exactly one shard.

@@ -6,7 +6,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 use toml::Value;
 
-use crate::scene::{Override, parse_value};
+use crate::scene::{Override, key_parts, parse_value};
 
 /// More runs than this in one sweep is taken as a mistake.
 pub const MAX_RUNS: usize = 1_000_000;
@@ -23,7 +23,7 @@ impl Axis {
     /// list split at commas outside brackets, braces and quotes.
     pub fn parse_over(text: &str) -> Result<Axis, String> {
         let Override { key, .. } = Override::parse(text)?;
-        if key == "sweep" || key.starts_with("sweep.") {
+        if key_parts(&key)?[0] == "sweep" {
             return Err("cannot sweep over the sweep table".to_string());
         }
         let (_, list) = text.split_once('=').expect("Override::parse found the `=`");

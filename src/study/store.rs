@@ -11,9 +11,10 @@ use csv::StringRecord;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
+use crate::files::{remove_stale_staging, staging_path};
 use crate::run::{Observer, Outcome, StepSample, Summary};
 use crate::sim::World;
-use crate::study::plan::{Product, Shard};
+use crate::study::plan::{Product, Shard, cell};
 
 pub const MANIFEST: &str = "sweep.json";
 pub const RESULTS: &str = "results.csv";
@@ -33,6 +34,72 @@ pub struct Manifest {
     pub total_runs: usize,
     /// The runs held here: this shard of the product.
     pub shard: Shard,
+    /// Checksums of every run's row and series, in run order: edited or cut-off
+    /// files are refused.
+    pub digests: Vec<RunDigest>,
+}
+
+/// Checksums of one run's files (FNV-1a, 64 bit, in hex).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunDigest {
+    pub run: usize,
+    /// Of its row of `results.csv`.
+    pub row: String,
+    /// Of `series/<run>.csv`.
+    pub series: String,
+}
+
+/// FNV-1a over the parts, each ended by a unit separator: notices edited and
+/// cut-off files (not a defence against forgery).
+fn checksum<'a>(parts: impl IntoIterator<Item = &'a [u8]>) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for part in parts {
+        for byte in part.iter().chain([&0x1f]) {
+            hash = (hash ^ u64::from(*byte)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{hash:016x}")
+}
+
+fn row_checksum(row: &StringRecord) -> String {
+    checksum(row.iter().map(str::as_bytes))
+}
+
+fn series_checksum(dir: &Path, run: usize) -> std::io::Result<String> {
+    Ok(checksum([std::fs::read(series_path(dir, run))?.as_slice()]))
+}
+
+/// The digests of the runs in `results`, whose series are in `dir`.
+pub fn digests(results: &Results, dir: &Path) -> std::io::Result<Vec<RunDigest>> {
+    let run = results.column("run").expect("results.csv has a run column");
+    results
+        .rows
+        .iter()
+        .map(|row| {
+            let index: usize = row[run].parse().expect("a run index just written");
+            Ok(RunDigest {
+                run: index,
+                row: row_checksum(row),
+                series: series_checksum(dir, index)?,
+            })
+        })
+        .collect()
+}
+
+/// `sweep-<scene name>` with every character but letters, digits, `-`, `_` and
+/// `.` replaced by `_`, so that no scene name leads out of the working directory.
+pub fn default_dir_name(scene_name: &str) -> String {
+    let safe: String = scene_name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("sweep-{safe}")
 }
 
 impl Manifest {
@@ -238,6 +305,7 @@ impl SweepDir {
                 run_list(&manifest.runs())
             )));
         }
+        check_rows(dir, &manifest, &results, &runs)?;
         Ok(SweepDir {
             path: dir.to_path_buf(),
             manifest,
@@ -245,6 +313,53 @@ impl SweepDir {
             records,
         })
     }
+}
+
+/// Every row's swept values are those of its run index, and every row and series
+/// file matches its checksum in the manifest.
+fn check_rows(dir: &Path, manifest: &Manifest, results: &Results, runs: &[usize]) -> Result<(), InputError> {
+    let digests: Vec<usize> = manifest.digests.iter().map(|d| d.run).collect();
+    if digests != runs {
+        return Err(InputError::new(
+            dir,
+            MANIFEST,
+            format!("has checksums of runs {}, not of its runs", run_list(&digests)),
+        ));
+    }
+    for ((row, &run), digest) in results.rows.iter().zip(runs).zip(&manifest.digests) {
+        for (column, expected) in manifest.product.point(run).iter().enumerate() {
+            if row[column] != cell(&expected.value) {
+                return Err(InputError::new(
+                    dir,
+                    RESULTS,
+                    format!(
+                        "run {run} has {} = {}, but run {run} of the sweep has {}",
+                        expected.key,
+                        &row[column],
+                        cell(&expected.value)
+                    ),
+                ));
+            }
+        }
+        if row_checksum(row) != digest.row {
+            return Err(InputError::new(
+                dir,
+                RESULTS,
+                format!("the row of run {run} does not match its checksum in {MANIFEST}: the file was edited"),
+            ));
+        }
+        let series = format!("{SERIES}/{run}.csv");
+        let actual =
+            series_checksum(dir, run).map_err(|e| InputError::new(dir, &series, format!("cannot read: {e}")))?;
+        if actual != digest.series {
+            return Err(InputError::new(
+                dir,
+                series,
+                format!("does not match its checksum in {MANIFEST}: the file was edited or cut off"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Run indices for a message, the middle of long lists left out.
@@ -348,7 +463,7 @@ impl StagedDir {
     /// directory (which the commit replaces). `flag` names the option it came from.
     pub fn create(target: &Path, flag: &str) -> Result<StagedDir, InputError> {
         let error = |reason: String| InputError::new(target, flag, reason);
-        let name = target
+        target
             .file_name()
             .ok_or_else(|| error("must name a directory (not `.`, `..` or `/`)".to_string()))?;
         if target.exists() {
@@ -360,7 +475,8 @@ impl StagedDir {
                 )));
             }
         }
-        let staging = sibling(target, name, "partial");
+        remove_stale_staging(target);
+        let staging = staging_path(target, "partial");
         std::fs::create_dir_all(&staging).map_err(|e| error(format!("cannot create {}: {e}", staging.display())))?;
         Ok(StagedDir {
             target: target.to_path_buf(),
@@ -381,8 +497,7 @@ impl StagedDir {
 
     /// Moves the contents into place, replacing an earlier sweep directory there.
     pub fn commit(mut self) -> std::io::Result<()> {
-        let name = self.target.file_name().expect("checked in create");
-        let old = sibling(&self.target, name, "old");
+        let old = staging_path(&self.target, "old");
         let replacing = self.target.exists();
         if replacing {
             std::fs::rename(&self.target, &old)?;
@@ -408,14 +523,6 @@ impl Drop for StagedDir {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }
-}
-
-/// `.<name>.<what>-<pid>` beside `target`.
-fn sibling(target: &Path, name: &std::ffi::OsStr, what: &str) -> PathBuf {
-    let mut file = std::ffi::OsString::from(".");
-    file.push(name);
-    file.push(format!(".{what}-{}", std::process::id()));
-    target.with_file_name(file)
 }
 
 /// Writes `path` through `write`, which gets a temporary path with the same

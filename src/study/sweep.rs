@@ -8,13 +8,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use toml::{Table as TomlTable, Value};
 
-use crate::commands::{EXIT_INTERRUPTED, EXIT_NOT_OPENED, EXIT_OPENED, interrupt_flag, report_input_error};
+use crate::commands::{
+    EXIT_NOT_OPENED, EXIT_OPENED, interrupt_flag, interrupted_exit_code, report_input_error, report_output_error,
+};
 use crate::error::InputError;
 use crate::run::{Outcome, run};
 use crate::scene::{Override, Scene, apply_overrides, estimator_name, parse_toml, read_text};
 use crate::setup::Setup;
 use crate::study::plan::{Axis, MAX_RUNS, Product, Shard, cell, describe_point};
-use crate::study::store::{FinishedRun, Manifest, RESULTS, Results, RunFacts, SeriesWriter, StagedDir, SweepDir};
+use crate::study::store::{
+    FinishedRun, Manifest, RESULTS, Results, RunFacts, SeriesWriter, StagedDir, SweepDir, default_dir_name, digests,
+};
 use crate::study::table::{Align, Table};
 
 /// Options of `mechlab sweep`.
@@ -43,16 +47,25 @@ struct Plan {
     runs: Vec<PlannedRun>,
 }
 
+/// More runs at a time than this are not started, whatever `--jobs` says.
+pub const MAX_JOBS: usize = 256;
+
+/// A pool of `threads` worker threads (at least one, at most [`MAX_JOBS`]).
+fn thread_pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.clamp(1, MAX_JOBS))
+        .build()
+        .expect("a thread pool can be started")
+}
+
 /// `mechlab sweep`: returns the exit code.
 pub fn sweep_command(args: &SweepArgs) -> i32 {
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .expect("a thread pool can be started");
-    let plan = match pool.install(|| plan(args)) {
+    // From here on a signal ends the sweep cleanly instead of killing it.
+    let interrupt = interrupt_flag();
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let jobs = args.jobs.unwrap_or(cores);
+    // Validation is all computation: more threads than cores would not help it.
+    let mut plan = match thread_pool(jobs.min(cores)).install(|| plan(args)) {
         Ok(plan) => plan,
         Err(e) => return report_input_error(&e),
     };
@@ -64,22 +77,27 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
         Ok(staged) => staged,
         Err(e) => return report_input_error(&e),
     };
-    let interrupt = interrupt_flag();
-    let finished = match pool.install(|| execute(&plan, staged.path(), &interrupt)) {
+    let cannot_write =
+        |e: std::io::Error| report_output_error(&InputError::new(&out, "--out", format!("cannot write: {e}")));
+    let pool = thread_pool(jobs.min(plan.runs.len()));
+    let finished = match pool.install(|| execute(&plan, staged.path(), interrupt)) {
         Ok(finished) => finished,
-        Err(e) => return report_input_error(&InputError::new(&out, "--out", format!("cannot write: {e}"))),
+        Err(e) => return cannot_write(e),
     };
     if interrupt.load(Ordering::SeqCst) {
         eprintln!("interrupted: nothing written to {}", out.display());
-        return EXIT_INTERRUPTED;
+        return interrupted_exit_code();
     }
     let results = Results::new(&plan.manifest.product, &finished);
     let written = results
         .write(staged.path())
-        .and_then(|()| plan.manifest.write(staged.path()))
+        .and_then(|()| {
+            plan.manifest.digests = digests(&results, staged.path())?;
+            plan.manifest.write(staged.path())
+        })
         .and_then(|()| staged.commit());
     if let Err(e) = written {
-        return report_input_error(&InputError::new(&out, "--out", format!("cannot write: {e}")));
+        return cannot_write(e);
     }
     match SweepDir::open(&out) {
         Ok(dir) => print_runs(&dir),
@@ -92,12 +110,13 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
     }
 }
 
-/// `sweep-<scene name>`, with the shard when it is one.
+/// `sweep-<scene name>`, with the shard when it is one, in the working directory.
 fn default_out(scene_name: &str, shard: Shard) -> PathBuf {
+    let name = default_dir_name(scene_name);
     if shard.is_whole() {
-        PathBuf::from(format!("sweep-{scene_name}"))
+        PathBuf::from(name)
     } else {
-        PathBuf::from(format!("sweep-{scene_name}-shard-{}-of-{}", shard.index, shard.count))
+        PathBuf::from(format!("{name}-shard-{}-of-{}", shard.index, shard.count))
     }
 }
 
@@ -165,6 +184,7 @@ fn plan(args: &SweepArgs) -> Result<Plan, InputError> {
             product,
             total_runs: total,
             shard,
+            digests: Vec::new(),
         },
         runs,
     })

@@ -1,5 +1,12 @@
 //! Markdown tables with padded columns: they read well in a terminal too.
 
+/// Text as it may stand in a markdown line or table cell: control characters
+/// escaped (`\n`), `|` escaped, and backticks made quotes, so that no name or
+/// value breaks a heading, a table row or inline code.
+pub fn markdown_text(text: &str) -> String {
+    crate::error::escaped(text).replace('|', "\\|").replace('`', "'")
+}
+
 /// How a column's cells line up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Align {
@@ -21,14 +28,14 @@ impl Table {
 
     /// Adds a column (before any row).
     pub fn column(mut self, name: impl Into<String>, align: Align) -> Table {
-        self.columns.push((name.into(), align));
+        self.columns.push((markdown_text(&name.into()), align));
         self
     }
 
     /// Adds a row, one cell per column.
     pub fn row(&mut self, cells: Vec<String>) {
         debug_assert_eq!(cells.len(), self.columns.len(), "one cell per column");
-        self.rows.push(cells);
+        self.rows.push(cells.iter().map(|c| markdown_text(c)).collect());
     }
 
     /// The table as markdown, one line per row, ending in a newline.

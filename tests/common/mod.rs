@@ -3,9 +3,10 @@
 #![allow(dead_code)] // each test binary uses a different part
 
 use std::fs::File;
-use std::io::BufReader;
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 use mechlab::commands::prepare;
 use mechlab::record::{EVENTS, STEP};
@@ -17,14 +18,66 @@ use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{Scalars, StoreKind, TextLog};
 
-/// Runs the `mechlab` binary: (exit code, stdout, stderr).
+/// How long a command of the tests may take before it counts as hung.
+pub const HANG: Duration = Duration::from_secs(600);
+
+/// Runs the `mechlab` binary: (exit code, stdout, stderr); fails after [`HANG`].
 pub fn mechlab(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mechlab")).args(args).output().unwrap();
+    mechlab_within(args, HANG)
+}
+
+/// Runs the `mechlab` binary, killing it and failing the test after `limit`, so
+/// that a regression that hangs fails instead of stalling the suite.
+pub fn mechlab_within(args: &[&str], limit: Duration) -> (i32, String, String) {
+    let out = wait_within(spawn(args), limit, &args.join(" "));
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Starts the `mechlab` binary with stdout and stderr piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits for `child` and collects its output; kills it and panics after `limit`.
+pub fn wait_within(mut child: Child, limit: Duration, what: &str) -> Output {
+    let reader = |pipe: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    };
+    let stdout = reader(child.stdout.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let stderr = reader(child.stderr.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`mechlab {what}` still ran after {limit:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    }
 }
 
 /// The repository root.
