@@ -195,7 +195,7 @@ pub fn estimated_force(
     q_v: &JointVector,
     stiffness: &JointVector,
 ) -> Vector3<f64> {
-    let pinv = transpose_pinv(&tcp_jacobian(model, &poses), &Default::default());
+    let pinv = transpose_pinv(&tcp_jacobian(model, poses), &Default::default());
     (pinv * stiffness.component_mul(&(q_v - q)))
         .fixed_rows::<3>(0)
         .into_owned()

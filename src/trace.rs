@@ -46,6 +46,14 @@ pub fn header() -> Vec<String> {
     columns
 }
 
+/// A CSV error as the I/O error it is, its kind kept: a closed pipe stays `BrokenPipe`.
+fn io_error(error: csv::Error) -> std::io::Error {
+    match error.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
 /// Writes the trace as the run goes, under a temporary name; [`Observer::finish`]
 /// moves the complete file into place (an earlier file there stays until then).
 pub struct TraceWriter {
@@ -60,7 +68,7 @@ impl TraceWriter {
     pub fn create(path: &Path) -> std::io::Result<Self> {
         let staged = StagedFile::create(path)?;
         let mut csv = csv::Writer::from_writer(BufWriter::new(staged.handle()?));
-        csv.write_record(header())?;
+        csv.write_record(header()).map_err(io_error)?;
         Ok(TraceWriter {
             csv,
             staged,
@@ -71,7 +79,7 @@ impl TraceWriter {
     fn number(&mut self, x: f64) -> std::io::Result<()> {
         self.field.clear();
         write!(self.field, "{x}").expect("writing to a String");
-        self.csv.write_field(self.field.as_bytes())?;
+        self.csv.write_field(self.field.as_bytes()).map_err(io_error)?;
         Ok(())
     }
 }
@@ -97,7 +105,7 @@ impl Observer for TraceWriter {
         for x in [s.mech_pos, s.mech_vel, s.f_perp_est, s.f_perp_meas] {
             self.number(x)?;
         }
-        self.csv.write_record(None::<&[u8]>)?;
+        self.csv.write_record(None::<&[u8]>).map_err(io_error)?;
         Ok(())
     }
 

@@ -549,11 +549,12 @@ fn kind_specific_keys_on_another_kind_are_refused() {
     }
 }
 
-/// Defect 20: every bundled scene opens at the largest period the scenes may set.
+/// Defect 20: every bundled scene opens at the largest period scenes may set,
+/// and at twice it (0.004 s, past the validation); at 0.005 s `drawer_vertical`
+/// no longer opens, so the range keeps a margin of two.
 #[test]
-fn every_bundled_scene_opens_at_the_largest_dt() {
+fn every_bundled_scene_opens_at_the_largest_dt_with_a_margin_of_two() {
     let largest = mechlab::scene::DT_RANGE.1;
-    let sets = [format!("sim.dt={largest}")];
     let names = [
         "drawer_vertical.toml",
         "drawer.toml",
@@ -561,29 +562,31 @@ fn every_bundled_scene_opens_at_the_largest_dt() {
         "microwave.toml",
         "paper_drawer.toml",
     ];
-    let summaries: Vec<_> = std::thread::scope(|scope| {
-        let runs: Vec<_> = names
+    let mut runs: Vec<(String, f64)> = Vec::new();
+    for dt in [largest, 2.0 * largest] {
+        runs.extend(names.iter().map(|name| (name.to_string(), dt)));
+    }
+    runs.push(("drawer_vertical.toml".to_string(), 0.005));
+    let outcomes: Vec<Outcome> = std::thread::scope(|scope| {
+        let handles: Vec<_> = runs
             .iter()
-            .map(|name| {
-                let sets = sets.iter().map(String::as_str).collect::<Vec<_>>();
-                let ready = setup(name, &sets);
-                scope.spawn(move || run(&ready, &mut NoObserver, None).unwrap())
+            .map(|(name, dt)| {
+                let mut ready = setup(name, &[]);
+                ready.scene.sim.dt = *dt;
+                scope.spawn(move || run(&ready, &mut NoObserver, None).unwrap().outcome)
             })
             .collect();
-        runs.into_iter().map(|r| r.join().unwrap()).collect()
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    for (name, summary) in names.iter().zip(summaries) {
-        assert_eq!(
-            summary.outcome,
-            Outcome::Opened,
-            "{name} at dt = {largest}: {summary:?}"
-        );
+    let (last, opened) = outcomes.split_last().unwrap();
+    for ((name, dt), outcome) in runs.iter().zip(opened) {
+        assert_eq!(*outcome, Outcome::Opened, "{name} at dt = {dt}");
     }
-    assert_refused(
-        &scene("drawer_vertical.toml"),
-        &[&format!("sim.dt={}", largest * 1.5)],
-        "sim.dt",
-    );
+    assert_ne!(*last, Outcome::Opened, "drawer_vertical opened at dt = 0.005");
+    let scene_path = scene("drawer_vertical.toml");
+    let accepted = Scene::load(&scene_path, &[Override::parse(&format!("sim.dt={largest}")).unwrap()]);
+    assert_eq!(accepted.unwrap().sim.dt, largest);
+    assert_refused(&scene_path, &[&format!("sim.dt={}", 1.5 * largest)], "sim.dt");
 }
 
 /// Defect 21: a run aims at a least travel and lasts at least one period.

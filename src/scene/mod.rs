@@ -16,8 +16,8 @@ use crate::files::{MAX_SCENE_BYTES, read_capped};
 use crate::robot::{JointVector, NJ};
 use reader::{Section, dotted, shown};
 
-/// The range of `sim.dt` [s]. Every bundled scene opens at every period up to
-/// 0.004 s; at 0.005 s two of them stop on a torque limit, at 0.01 s all fail.
+/// The range of `sim.dt` [s]. Every bundled scene opens at twice the upper end
+/// (0.004 s); at 0.005 s `drawer_vertical` stops on a torque limit.
 pub const DT_RANGE: (f64, f64) = (1e-4, 0.002);
 /// Positions (handle, hinge, robot base, range ends) lie within this of the origin
 /// [m]: there f32, in which the physics engine computes, still resolves 8 um.
