@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use crate::commands::{EXIT_OPENED, EXIT_OUTPUT, report_input_error};
+use crate::commands::{EXIT_OPENED, report_input_error, report_output_error};
 use crate::error::InputError;
 use crate::files::same_file;
 use crate::study::plan::Shard;
@@ -40,10 +40,7 @@ pub fn merge_command(args: &MergeArgs) -> i32 {
             EXIT_OPENED
         }
         Err(MergeError::Input(e)) => report_input_error(&e),
-        Err(MergeError::Output(e)) => {
-            report_input_error(&e);
-            EXIT_OUTPUT
-        }
+        Err(MergeError::Output(e)) => report_output_error(&e),
     }
 }
 

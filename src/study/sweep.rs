@@ -65,10 +65,14 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     let jobs = args.jobs.unwrap_or(cores);
     // Validation is all computation: more threads than cores would not help it.
-    let mut plan = match thread_pool(jobs.min(cores)).install(|| plan(args)) {
+    let mut plan = match thread_pool(jobs.min(cores)).install(|| plan(args, interrupt)) {
         Ok(plan) => plan,
         Err(e) => return report_input_error(&e),
     };
+    if interrupt.load(Ordering::SeqCst) {
+        eprintln!("interrupted while validating the runs: nothing written");
+        return interrupted_exit_code();
+    }
     let out = args
         .out
         .clone()
@@ -120,8 +124,9 @@ fn default_out(scene_name: &str, shard: Shard) -> PathBuf {
     }
 }
 
-/// Reads the scene and the options, and sets up every run of the product.
-fn plan(args: &SweepArgs) -> Result<Plan, InputError> {
+/// Reads the scene and the options, and sets up every run of the product (the
+/// runs left after an interrupt are not set up).
+fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan, InputError> {
     let path = &args.scene;
     let text = read_text(path)?;
     let table = parse_toml(path, &text)?;
@@ -163,6 +168,9 @@ fn plan(args: &SweepArgs) -> Result<Plan, InputError> {
     let checked: Vec<Result<Option<PlannedRun>, InputError>> = (0..total)
         .into_par_iter()
         .map(|run| {
+            if interrupt.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
             let point = product.point(run);
             let setup = set_up(path, &run_table, &point).map_err(|e| InputError {
                 reason: format!("{} (sweep run {run}: {})", e.reason, describe_point(&point)),
