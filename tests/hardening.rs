@@ -476,28 +476,26 @@ fn report_refuses_broken_series() {
     }
 }
 
-/// Defect 14: a trace into a pipe that the reader closed ends quietly, as stdout does.
+/// Defect 14: a trace (or recording) into a pipe that the reader closed ends
+/// quietly, as stdout does.
 #[test]
-fn a_trace_into_a_closed_pipe_ends_quietly() {
+fn an_output_into_a_closed_pipe_ends_quietly() {
     use std::io::Read;
     let dir = scratch("pipe");
     let scene_path = tiny_scene(&dir, "pipe");
-    let mut child = spawn(&[
-        "run",
-        s(&scene_path),
-        "--trace",
-        "/dev/stdout",
-        "--set",
-        "sim.duration=2",
-    ]);
-    let mut head = [0u8; 10];
-    child.stdout.as_mut().unwrap().read_exact(&mut head).unwrap();
-    assert_eq!(&head, b"t,q0,q1,q2");
-    drop(child.stdout.take());
-    let output = wait_within(child, QUICK, "a run into a closed pipe");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.is_empty(), "{stderr}");
+    for flag in ["--trace", "--record"] {
+        let mut child = spawn(&["run", s(&scene_path), flag, "/dev/stdout", "--set", "sim.duration=2"]);
+        let mut head = [0u8; 4];
+        child.stdout.as_mut().unwrap().read_exact(&mut head).unwrap();
+        if flag == "--trace" {
+            assert_eq!(&head, b"t,q0");
+        }
+        drop(child.stdout.take());
+        let output = wait_within(child, QUICK, "a run into a closed pipe");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{flag}: {stderr}");
+        assert!(stderr.is_empty(), "{flag}: {stderr}");
+    }
 }
 
 /// Defects 15, 16 and 17: numbers print as given or in exponent form, a value is

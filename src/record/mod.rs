@@ -21,7 +21,7 @@ use rerun::blueprint::{
 };
 use rerun::components::TextLogLevel;
 use rerun::external::re_build_info::CrateVersion;
-use rerun::external::re_log_encoding::{Encoder, EncodingOptions};
+use rerun::external::re_log_encoding::{EncodeError, Encoder, EncodingOptions};
 use rerun::log::LogMsg;
 use rerun::sink::{LogSink, MemorySinkStorage, SinkFlushError};
 use rerun::{
@@ -80,8 +80,22 @@ impl RecordError {
 struct RrdFile {
     /// `None` once finished.
     encoder: Option<Encoder<BufWriter<StagedFile>>>,
-    /// The first write error; what comes after it is dropped.
-    error: Option<String>,
+    /// The first write error, its kind kept (a closed pipe stays `BrokenPipe`);
+    /// what comes after it is dropped.
+    error: Option<(std::io::ErrorKind, String)>,
+}
+
+/// An encoder's error as the kind and text of an I/O error.
+fn write_failure(error: &EncodeError) -> (std::io::ErrorKind, String) {
+    let kind = match error {
+        EncodeError::Write(e) => e.kind(),
+        _ => std::io::ErrorKind::Other,
+    };
+    (kind, error.to_string())
+}
+
+fn io_failure((kind, message): &(std::io::ErrorKind, String)) -> std::io::Error {
+    std::io::Error::new(*kind, message.clone())
 }
 
 fn lock(file: &Mutex<RrdFile>) -> MutexGuard<'_, RrdFile> {
@@ -99,7 +113,7 @@ impl LogSink for RrdSink {
         if let (None, Some(encoder)) = (&file.error, file.encoder.as_mut())
             && let Err(e) = encoder.append(&message)
         {
-            file.error = Some(e.to_string());
+            file.error = Some(write_failure(&e));
         }
     }
 
@@ -109,10 +123,10 @@ impl LogSink for RrdSink {
         if let (None, Some(encoder)) = (&file.error, file.encoder.as_mut())
             && let Err(e) = encoder.flush_blocking()
         {
-            file.error = Some(e.to_string());
+            file.error = Some(write_failure(&e));
         }
         match &file.error {
-            Some(error) => Err(SinkFlushError::failed(error.clone())),
+            Some((_, message)) => Err(SinkFlushError::failed(message.clone())),
             None => Ok(()),
         }
     }
@@ -122,13 +136,13 @@ impl LogSink for RrdSink {
 fn finish_file(file: &Mutex<RrdFile>) -> std::io::Result<()> {
     let mut file = lock(file);
     if let Some(error) = &file.error {
-        return Err(std::io::Error::other(error.clone()));
+        return Err(io_failure(error));
     }
     let mut encoder = file
         .encoder
         .take()
         .ok_or_else(|| std::io::Error::other("the recording is already finished"))?;
-    encoder.finish().map_err(io_error)?;
+    encoder.finish().map_err(|e| io_failure(&write_failure(&e)))?;
     let buffered = encoder.into_inner().map_err(io_error)?;
     buffered.into_inner().map_err(|e| e.into_error())?.commit()
 }
@@ -238,7 +252,7 @@ impl Recorder {
     /// The file's first write error, if one is known now (not waiting for the sink).
     fn write_error(&self) -> std::io::Result<()> {
         match self.file.as_ref().and_then(|file| file.try_lock().ok()) {
-            Some(file) => file.error.clone().map_or(Ok(()), |e| Err(std::io::Error::other(e))),
+            Some(file) => file.error.as_ref().map_or(Ok(()), |e| Err(io_failure(e))),
             None => Ok(()),
         }
     }
@@ -364,12 +378,13 @@ impl Observer for Recorder {
         let stream = open(&self.stream)?;
         self.frames.send(stream, &self.moving).map_err(io_error)?;
         self.plots.send(stream).map_err(io_error)?;
-        stream.flush_blocking().map_err(io_error)?;
+        let flushed = stream.flush_blocking().map_err(io_error);
         // Dropping the stream joins its sending thread: every message is in the file.
         self.stream = None;
         match &self.file {
-            Some(file) => finish_file(file),
-            None => Ok(()),
+            // The file's own write error, of its kind, comes first.
+            Some(file) => finish_file(file).and(flushed),
+            None => flushed,
         }
     }
 }
