@@ -331,6 +331,43 @@ fn signals_end_a_sweep_cleanly_without_a_partial_directory() {
     }
 }
 
+/// Defect 1: a signal while a sweep validates its runs stops it there, not after
+/// validating all of them (20000 runs here, about 20 s of validation).
+#[test]
+fn a_signal_stops_a_sweep_while_it_validates() {
+    let dir = scratch("sweep-validating");
+    let scene_path = tiny_scene(&dir, "validating");
+    let list = |n: usize, from: f64| {
+        (0..n)
+            .map(|i| format!("{}", from + i as f64))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let sweep = format!(
+        "\n[sweep]\n\"controller.kappa\" = [{}]\n\"robot.stiffness\" = [{}]\n",
+        list(200, 1.0),
+        list(100, 50.0)
+    );
+    let mut text = std::fs::read_to_string(&scene_path).unwrap();
+    text.push_str(&sweep);
+    std::fs::write(&scene_path, text).unwrap();
+    let out = dir.join("sweep");
+    let child = spawn(&["sweep", s(&scene_path), "--shard", "0/20000", "--out", s(&out)]);
+    std::thread::sleep(Duration::from_millis(500));
+    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
+    let signalled = std::time::Instant::now();
+    let output = wait_within(child, QUICK, "a sweep interrupted while validating");
+    let stopped = signalled.elapsed();
+    assert_eq!(
+        output.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(stopped < Duration::from_secs(5), "stopped {stopped:?} after the signal");
+    assert!(!out.exists() && staging_entries(&dir).is_empty());
+}
+
 /// Defect 10: the default sweep directory is named from a sanitised scene name.
 #[test]
 fn a_scene_name_cannot_lead_a_sweep_out_of_the_working_directory() {

@@ -432,10 +432,11 @@ impl Scene {
             sweep,
         };
         // Every swept value must itself give a valid scene.
+        let mut unswept = table.clone();
+        unswept.remove("sweep");
         for (key, values) in &scene.sweep {
             for value in values {
-                let mut t = table.clone();
-                t.remove("sweep");
+                let mut t = unswept.clone();
                 set_key(&mut t, key, value.clone())
                     .and_then(|()| {
                         Scene::from_table(path, &t)
