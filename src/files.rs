@@ -16,7 +16,7 @@ pub const MAX_SCENE_BYTES: u64 = 1 << 20;
 pub const MAX_URDF_BYTES: u64 = 16 << 20;
 
 /// `n` bytes as the README states limits: "1 MiB".
-pub fn mebibytes(n: u64) -> String {
+fn mebibytes(n: u64) -> String {
     format!("{} MiB", n >> 20)
 }
 
