@@ -5,6 +5,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
+use crate::files::StagedFile;
 use crate::run::{Observer, StepSample, Summary};
 use crate::sim::World;
 
@@ -44,19 +45,32 @@ pub fn header(joints: usize) -> Vec<String> {
     columns
 }
 
-/// Writes the trace as the run goes; every row is complete once written.
+/// A CSV error as the I/O error it is, its kind kept: a closed pipe stays `BrokenPipe`.
+fn io_error(error: csv::Error) -> std::io::Error {
+    match error.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
+/// Writes the trace as the run goes, under a temporary name; [`Observer::finish`]
+/// moves the complete file into place (an earlier file there stays until then).
 pub struct TraceWriter {
     csv: csv::Writer<BufWriter<File>>,
+    /// The file `csv` writes to, moved into place when complete.
+    staged: StagedFile,
     field: String,
 }
 
 impl TraceWriter {
-    /// Creates (truncates) `path` and writes the header for an arm with `joints` joints.
+    /// Starts the trace for `path` and writes the header for an arm with `joints` joints.
     pub fn create(path: &Path, joints: usize) -> std::io::Result<Self> {
-        let mut csv = csv::Writer::from_writer(BufWriter::new(File::create(path)?));
-        csv.write_record(header(joints))?;
+        let staged = StagedFile::create(path)?;
+        let mut csv = csv::Writer::from_writer(BufWriter::new(staged.handle()?));
+        csv.write_record(header(joints)).map_err(io_error)?;
         Ok(TraceWriter {
             csv,
+            staged,
             field: String::with_capacity(32),
         })
     }
@@ -64,7 +78,7 @@ impl TraceWriter {
     fn number(&mut self, x: f64) -> std::io::Result<()> {
         self.field.clear();
         write!(self.field, "{x}").expect("writing to a String");
-        self.csv.write_field(self.field.as_bytes())?;
+        self.csv.write_field(self.field.as_bytes()).map_err(io_error)?;
         Ok(())
     }
 }
@@ -90,11 +104,12 @@ impl<const N: usize> Observer<N> for TraceWriter {
         for x in [s.mech_pos, s.mech_vel, s.f_perp_est, s.f_perp_meas] {
             self.number(x)?;
         }
-        self.csv.write_record(None::<&[u8]>)?;
+        self.csv.write_record(None::<&[u8]>).map_err(io_error)?;
         Ok(())
     }
 
     fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
-        self.csv.flush()
+        self.csv.flush()?;
+        self.staged.commit()
     }
 }

@@ -459,13 +459,13 @@ fn oversized_urdf_and_mesh_files_are_refused_by_size() {
         std::fs::write(&path, text).unwrap();
         path.display().to_string()
     };
-    // Sparse files: their size is all that is read before the refusal.
+    // Sparse files: no more than the limit is read before the refusal.
     let big_urdf = dir.join("big.urdf");
     std::fs::File::create(&big_urdf).unwrap().set_len(17 << 20).unwrap();
     let (code, _, stderr) = mechlab(&["check", &scene(&big_urdf)]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
-        stderr.contains("robot.urdf: ") && stderr.contains("at most 16 MiB"),
+        stderr.contains("robot.urdf: ") && stderr.contains("larger than the 16 MiB mechlab reads"),
         "{stderr}"
     );
 
@@ -482,10 +482,7 @@ fn oversized_urdf_and_mesh_files_are_refused_by_size() {
     let (code, _, stderr) = mechlab(&["check", &scene(&urdf_path)]);
     assert_eq!(code, 2, "{stderr}");
     assert!(
-        stderr.contains(&format!(
-            "{} is 65.0 MiB; mechlab reads mesh files of at most 64 MiB",
-            big_mesh.display()
-        )),
+        stderr.contains(&format!("{}", big_mesh.display())) && stderr.contains("larger than the 64 MiB mechlab reads"),
         "{stderr}"
     );
 }

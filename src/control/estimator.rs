@@ -15,6 +15,11 @@ pub enum EstimatorKind {
     VelocityFilter { time_constant: f64, min_speed: f64 },
 }
 
+/// The fastest the velocity filter's estimate turns [rad/s]: a door of 0.2 m radius
+/// opened at 0.1 m/s turns its tangent at 0.5 rad/s; a first guess 45 degrees off is
+/// corrected in 0.4 s.
+pub const MAX_TURN_RATE: f64 = 2.0;
+
 /// Mutable state of the tangent estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TangentEstimator {
@@ -45,7 +50,16 @@ impl TangentEstimator {
             let speed = self.filtered_velocity.norm();
             let along = self.filtered_velocity.dot(&self.direction);
             if speed >= min_speed && speed > 0.0 && speed.is_finite() && along > 0.0 {
-                self.direction = Unit::new_unchecked(self.filtered_velocity / speed);
+                let measured = Unit::new_unchecked(self.filtered_velocity / speed);
+                // Turn towards it by at most MAX_TURN_RATE: a bounce of the tool (a latch
+                // letting go) cannot swing d round by half a turn in a few periods.
+                let angle = self.direction.angle(&measured);
+                let step = if angle > 0.0 {
+                    (MAX_TURN_RATE * dt / angle).min(1.0)
+                } else {
+                    1.0
+                };
+                self.direction = self.direction.try_slerp(&measured, step, 1e-12).unwrap_or(measured);
             }
         }
         self.direction

@@ -44,16 +44,7 @@ impl TriangleMesh {
 
 /// Reads a file of at most [`MAX_MESH_BYTES`].
 fn read_capped(path: &Path) -> io::Result<Vec<u8>> {
-    let size = std::fs::metadata(path)?.len();
-    if size > MAX_MESH_BYTES {
-        return Err(io::Error::other(format!(
-            "{} is {:.1} MiB; mechlab reads mesh files of at most {} MiB",
-            path.display(),
-            size as f64 / f64::from(1 << 20),
-            MAX_MESH_BYTES >> 20
-        )));
-    }
-    std::fs::read(path)
+    crate::files::read_capped_bytes(path, MAX_MESH_BYTES)
 }
 
 thread_local! {

@@ -73,20 +73,8 @@ pub fn load_robot(
     base: Isometry3<f64>,
     packages: &PackagePath,
 ) -> Result<AnyRobot, UrdfProblem> {
-    let cannot_read = |e: std::io::Error| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display()));
-    let size = std::fs::metadata(path).map_err(cannot_read)?.len();
-    if size > MAX_URDF_BYTES {
-        return Err(problem(
-            UrdfKey::File,
-            format!(
-                "{} is {:.1} MiB; mechlab reads URDF files of at most {} MiB",
-                path.display(),
-                size as f64 / f64::from(1 << 20),
-                MAX_URDF_BYTES >> 20
-            ),
-        ));
-    }
-    let text = std::fs::read_to_string(path).map_err(cannot_read)?;
+    let text = crate::files::read_capped(path, MAX_URDF_BYTES)
+        .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
     let urdf = urdf_rs::read_from_string(&text)
         .map_err(|e| problem(UrdfKey::File, format!("{} is not valid URDF: {e}", path.display())))?;
     let meshes = MeshSource { urdf: path, packages };

@@ -8,14 +8,13 @@
 //! negative values and is flipped, so that opening is positive.
 
 use std::collections::{HashMap, HashSet};
-use std::io::Read;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::JointType;
 
 use super::reader::Section;
-use super::{Mechanism, MechanismKind, ObjectLink, check_handle_radius, range_problem, read_range};
+use super::{Mechanism, MechanismKind, ObjectLink, check_handle_radius, magnitude, range_problem, read_range};
 use crate::error::InputError;
 use crate::robot::PackagePath;
 use crate::robot::urdf::{
@@ -111,9 +110,9 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         com: inertial.com,
         inertia_tensor: inertial.inertia,
         range,
-        friction: s.non_negative("friction")?.unwrap_or(dynamics.friction),
-        damping: s.non_negative("damping")?.unwrap_or(dynamics.damping),
-        spring: s.non_negative("spring")?.unwrap_or(0.0),
+        friction: magnitude(s, "friction")?.unwrap_or(dynamics.friction),
+        damping: magnitude(s, "damping")?.unwrap_or(dynamics.damping),
+        spring: magnitude(s, "spring")?.unwrap_or(0.0),
         latch: None,
         links: object_links(&urdf, &path, &moving, &poses).map_err(in_urdf)?,
     };
@@ -216,20 +215,8 @@ impl Object<'_> {
 
 /// Reads and parses an object URDF of at most [`MAX_OBJECT_URDF_BYTES`].
 fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, String> {
-    let cannot = |e: std::io::Error| format!("cannot read {}: {e}", path.display());
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(cannot)?
-        .take(MAX_OBJECT_URDF_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(cannot)?;
-    if text.len() as u64 > MAX_OBJECT_URDF_BYTES {
-        return Err(format!(
-            "{} is larger than {} MiB, more than an object description needs",
-            path.display(),
-            MAX_OBJECT_URDF_BYTES >> 20
-        ));
-    }
+    let text = crate::files::read_capped(path, MAX_OBJECT_URDF_BYTES)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     urdf_rs::read_from_string(&text).map_err(|e| format!("{} is not valid URDF: {e}", path.display()))
 }
 
