@@ -1,14 +1,13 @@
-//! One controller tick: `hierarchical` (4 priority levels: wrench, twist,
-//! swing, joint centering; n = 7) and `conflicting` (eq. 9-11).
+//! One controller tick: `hierarchical` (5 priority levels: joint limits, wrench,
+//! twist, swing, joint centering; n = 7) and `conflicting` (eq. 9-11), at the
+//! state the strategy reached 2 s into opening `door`.
 
 use std::path::Path;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use mechlab::commands::prepare;
-use mechlab::control::Measurement;
 use mechlab::control::strategy::build_controller;
-use mechlab::robot::JointVector;
-use mechlab::run::strategy_config;
+use mechlab::run::{Run, strategy_config};
 use mechlab::scene::Override;
 use mechlab::setup::AnySetup;
 
@@ -17,22 +16,35 @@ fn bench_tick(c: &mut Criterion) {
     for strategy in ["hierarchical", "conflicting"] {
         let AnySetup::Seven(setup) = prepare(
             &scene,
-            &[Override::parse(&format!("controller.strategy={strategy}")).unwrap()],
+            &[
+                Override::parse(&format!("controller.strategy={strategy}")).unwrap(),
+            ],
         )
         .unwrap() else {
             panic!("the bundled LWR has 7 joints")
         };
-        let mut controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
-        let measured = Measurement {
-            q: setup.q0 + JointVector::repeat(0.01),
-            qd: JointVector::repeat(0.02),
-        };
-        let mut q_v = setup.q0;
+        // A state the strategy itself reached: 2 s into opening the door.
+        let mut run = Run::new(&setup);
+        for _ in 0..2000 {
+            run.advance();
+        }
+        let measured = run.world().measure();
+        let q_v = *run.q_v();
+        // A fresh controller for every timed tick (built outside the timing), so that
+        // the same measurement over millions of ticks neither drifts q_v onto a limit
+        // nor counts as a blocked exploration.
         c.bench_function(&format!("tick/{strategy}"), |b| {
-            b.iter(|| {
-                controller.tick(&measured, &mut q_v).unwrap();
-                q_v
-            })
+            b.iter_batched(
+                || {
+                    let controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
+                    (controller, q_v)
+                },
+                |(mut controller, mut q_v)| {
+                    controller.tick(&measured, &mut q_v).unwrap();
+                    q_v
+                },
+                BatchSize::SmallInput,
+            )
         });
     }
 }
