@@ -16,9 +16,7 @@ fn bench_tick(c: &mut Criterion) {
     for strategy in ["hierarchical", "conflicting"] {
         let AnySetup::Seven(setup) = prepare(
             &scene,
-            &[
-                Override::parse(&format!("controller.strategy={strategy}")).unwrap(),
-            ],
+            &[Override::parse(&format!("controller.strategy={strategy}")).unwrap()],
         )
         .unwrap() else {
             panic!("the bundled LWR has 7 joints")

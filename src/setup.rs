@@ -10,8 +10,8 @@ use nalgebra::{Isometry3, Translation3};
 
 use crate::error::InputError;
 use crate::robot::{
-    AnyRobot, IkOptions, JointVector, PackagePath, RobotModel, ToolTarget, UrdfKey, UrdfProblem, load_robot, resolve,
-    robot_from_urdf, rotation_from_rpy, solve_tool_target,
+    AnyRobot, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey, UrdfProblem,
+    choose_start, load_robot, resolve, robot_from_urdf, rotation_from_rpy,
 };
 use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
 
@@ -98,6 +98,62 @@ impl AnySetup {
     }
 }
 
+/// The input error of a start pose that could not be found.
+fn start_error<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+    seeded: bool,
+    criteria: &StartCriteria,
+    failure: &StartFailure<N>,
+) -> InputError {
+    let from = if seeded {
+        "starting from robot.initial_q".to_string()
+    } else {
+        format!("from any of {} starts", criteria.seeds)
+    };
+    match failure {
+        StartFailure::Unreachable(closest) => InputError::new(
+            &scene.path,
+            "mechanism.handle",
+            format!(
+                "the arm cannot put its tool point on the handle with z along grasp.approach within its joint \
+                 limits, {from} (closest: {:.3} m away, z off by {:.1} deg)",
+                closest.position_error,
+                closest.angle_error.to_degrees()
+            ),
+        ),
+        StartFailure::Poor(q, quality) => {
+            let (key, what) = if seeded {
+                ("robot.initial_q", "the start it leads to")
+            } else {
+                ("mechanism.handle", "the best start that reaches the handle")
+            };
+            let problem = if quality.limit_margin < criteria.min_limit_margin {
+                let joint = (0..N)
+                    .filter(|&i| robot.is_limited(i))
+                    .min_by(|&a, &b| {
+                        let m = |i: usize| (q[i] - robot.joints[i].lower).min(robot.joints[i].upper - q[i]);
+                        m(a).total_cmp(&m(b))
+                    })
+                    .unwrap_or(0);
+                format!(
+                    "lies {:.3} rad from a limit of joint {} ({}); at least {} rad is needed",
+                    quality.limit_margin,
+                    joint + 1,
+                    robot.joints[joint].name,
+                    criteria.min_limit_margin
+                )
+            } else {
+                format!(
+                    "is near a singularity (manipulability {:.2e}, at least {:.0e} is needed)",
+                    quality.manipulability, criteria.min_manipulability
+                )
+            };
+            InputError::new(&scene.path, key, format!("{what} {problem}"))
+        }
+    }
+}
+
 impl<const N: usize> Setup<N> {
     /// Checks `scene`'s per-joint keys against `robot` and solves the start pose.
     pub fn new(scene: Scene, robot: RobotModel<N>) -> Result<Setup<N>, InputError> {
@@ -118,23 +174,17 @@ impl<const N: usize> Setup<N> {
             }
         };
         let stiffness = per_joint("robot.stiffness", &settings.stiffness, true)?;
-        let seed = per_joint("robot.initial_q", &settings.initial_q, false)?;
+        let seed = match &settings.initial_q {
+            Some(q) => Some(per_joint("robot.initial_q", q, false)?),
+            None => None,
+        };
         let target = ToolTarget {
             position: scene.mechanism.handle,
             z_axis: scene.grasp.approach,
         };
-        let q0 = solve_tool_target(&robot, &seed, &target, &IkOptions::default()).map_err(|failure| {
-            InputError::new(
-                &scene.path,
-                "mechanism.handle",
-                format!(
-                    "the arm cannot put its tool point on the handle with z along grasp.approach within its joint \
-                     limits, starting from robot.initial_q (closest: {:.3} m away, z off by {:.1} deg)",
-                    failure.position_error,
-                    failure.angle_error.to_degrees()
-                ),
-            )
-        })?;
+        let criteria = StartCriteria::default();
+        let (q0, _) = choose_start(&robot, &target, seed.as_ref(), &criteria)
+            .map_err(|failure| start_error(&scene, &robot, seed.is_some(), &criteria, &failure))?;
         Ok(Setup {
             scene,
             robot: Arc::new(robot),

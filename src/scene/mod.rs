@@ -85,8 +85,9 @@ pub struct RobotSettings {
     pub urdf: UrdfSource,
     pub base_position: Vector3<f64>,
     pub base_rpy: [f64; 3],
-    /// Seed of the start pose, one angle per joint (the count is checked against the robot).
-    pub initial_q: Vec<f64>,
+    /// Seed of the start pose, one angle per joint (the count is checked against the
+    /// robot); without it the start is chosen from several (see [`crate::robot::choose_start`]).
+    pub initial_q: Option<Vec<f64>>,
     /// Joint stiffness K [N m/rad]: one number for all joints or one per joint.
     pub stiffness: Vec<f64>,
     pub damping_ratio: f64,
@@ -591,8 +592,8 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
     let rpy = s
         .bounded_vector3("base_rpy", MAX_ANGLE, " rad")?
         .unwrap_or_else(Vector3::zeros);
-    let initial_q = s.required("initial_q", s.numbers("initial_q")?)?;
-    if let Some(q) = initial_q.iter().find(|q| q.abs() > MAX_ANGLE) {
+    let initial_q = s.numbers("initial_q")?;
+    if let Some(q) = initial_q.iter().flatten().find(|q| q.abs() > MAX_ANGLE) {
         return Err(s.out_of_range("initial_q", *q, -MAX_ANGLE, MAX_ANGLE, " rad"));
     }
     let stiffness = match s.table().get("stiffness") {

@@ -1,0 +1,136 @@
+//! Choosing the start configuration: several inverse-kinematics starts, each
+//! solution scored on its distance from the joint limits and from singularities.
+
+use nalgebra::Matrix6;
+
+use super::ik::{IkFailure, IkOptions, ToolTarget, solve_tool_target};
+use super::model::{JointVector, RobotModel, forward_kinematics, tcp_jacobian};
+
+/// How a start configuration is judged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartCriteria {
+    /// A start closer than this to a joint limit is refused [rad].
+    pub min_limit_margin: f64,
+    /// A start whose manipulability sqrt(det(J J^T)) is below this is refused as
+    /// singular (the LWR reaches about 0.02-0.06 in its workspace).
+    pub min_manipulability: f64,
+    /// How many starts are tried when no seed is given.
+    pub seeds: usize,
+}
+
+impl Default for StartCriteria {
+    fn default() -> Self {
+        StartCriteria {
+            min_limit_margin: 0.05,
+            min_manipulability: 2e-3,
+            seeds: 24,
+        }
+    }
+}
+
+/// What a start configuration is like.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartQuality {
+    /// The least distance of a limited joint from its limits [rad] (infinite without limits).
+    pub limit_margin: f64,
+    /// sqrt(det(J J^T)) of the tool Jacobian.
+    pub manipulability: f64,
+}
+
+impl StartQuality {
+    /// One number to rank starts by: the limit margin, up to 0.5 rad, times the manipulability.
+    pub fn score(&self) -> f64 {
+        self.limit_margin.min(0.5) * self.manipulability
+    }
+}
+
+/// The quality of configuration `q`.
+pub fn start_quality<const N: usize>(model: &RobotModel<N>, q: &JointVector<N>) -> StartQuality {
+    let limit_margin = (0..N)
+        .filter(|&i| model.is_limited(i))
+        .map(|i| (q[i] - model.joints[i].lower).min(model.joints[i].upper - q[i]))
+        .fold(f64::INFINITY, f64::min);
+    let jacobian = tcp_jacobian(model, &forward_kinematics(model, q));
+    let gram: Matrix6<f64> = jacobian * jacobian.transpose();
+    let manipulability = gram.cholesky().map_or(0.0, |c| c.l_dirty().diagonal().product());
+    StartQuality {
+        limit_margin,
+        manipulability,
+    }
+}
+
+/// Why no start configuration was found.
+#[derive(Clone, Copy, Debug)]
+pub enum StartFailure<const N: usize> {
+    /// No start reached the target; the closest one.
+    Unreachable(IkFailure<N>),
+    /// The starts that reached it were all too close to a limit or a singularity; the best one.
+    Poor(JointVector<N>, StartQuality),
+}
+
+/// The start configurations tried without a seed: the middle of the joint ranges,
+/// then configurations spread over them by a fixed low-discrepancy sequence.
+fn seeds<const N: usize>(model: &RobotModel<N>, count: usize) -> impl Iterator<Item = JointVector<N>> + '_ {
+    // Golden-ratio (Kronecker) sequence, one irrational step per joint.
+    let steps: [f64; N] = std::array::from_fn(|i| (((i + 2) as f64).sqrt()).fract());
+    let middle = model.mid_range();
+    (0..count).map(move |k| {
+        JointVector::from_fn(|i, _| {
+            if k == 0 {
+                return middle[i];
+            }
+            let (lower, upper) = if model.is_limited(i) {
+                (model.joints[i].lower, model.joints[i].upper)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            let u = (0.5 + k as f64 * steps[i]).fract();
+            // The inner 80 % of the range.
+            lower + (upper - lower) * (0.1 + 0.8 * u)
+        })
+    })
+}
+
+/// The start configuration that puts the tool on `target`: from `seed` if given,
+/// else the best of several starts; refused if it lies on a limit or a singularity.
+pub fn choose_start<const N: usize>(
+    model: &RobotModel<N>,
+    target: &ToolTarget,
+    seed: Option<&JointVector<N>>,
+    criteria: &StartCriteria,
+) -> Result<(JointVector<N>, StartQuality), StartFailure<N>> {
+    let options = IkOptions::default();
+    let tries: Vec<JointVector<N>> = match seed {
+        Some(seed) => vec![*seed],
+        None => seeds(model, criteria.seeds).collect(),
+    };
+    let mut closest: Option<IkFailure<N>> = None;
+    let mut best: Option<(JointVector<N>, StartQuality)> = None;
+    for start in &tries {
+        match solve_tool_target(model, start, target, &options) {
+            Ok(q) => {
+                let quality = start_quality(model, &q);
+                if best.is_none_or(|(_, b)| quality.score() > b.score()) {
+                    best = Some((q, quality));
+                }
+            }
+            Err(failure) => {
+                if closest.is_none_or(|c| failure.position_error < c.position_error) {
+                    closest = Some(failure);
+                }
+            }
+        }
+    }
+    match best {
+        Some((q, quality))
+            if quality.limit_margin >= criteria.min_limit_margin
+                && quality.manipulability >= criteria.min_manipulability =>
+        {
+            Ok((q, quality))
+        }
+        Some((q, quality)) => Err(StartFailure::Poor(q, quality)),
+        None => Err(StartFailure::Unreachable(
+            closest.expect("at least one start was tried"),
+        )),
+    }
+}

@@ -1,0 +1,138 @@
+//! Mechanisms nobody tuned for: the start pose is chosen without `initial_q`,
+//! the joints stay off their limits, a blocked exploration ends as `blocked:`
+//! well below the safety stop, and the velocity filter corrects a wrong first guess.
+
+mod common;
+
+use common::{scratch, setup, seven};
+use mechlab::commands::prepare;
+use mechlab::run::{NoObserver, Outcome, Run, run};
+use mechlab::scene::Override;
+
+/// The margin a run ends at, at the latest: half the joint-limit level's margin (0.1 rad).
+const LIMIT_CLEARANCE: f64 = 0.05;
+
+#[test]
+fn a_drawer_pulled_onto_a_joint_limit_ends_blocked_with_the_joint_clear_of_it() {
+    // Pulled 0.5 m towards the base, the elbow (joint 4) folds onto its limit near 0.39 m.
+    let s = setup(
+        "drawer.toml",
+        &["mechanism.range=[0, 0.5]", "stop.opening=0.5", "sim.duration=120"],
+    );
+    let mut run = Run::new(&s);
+    let mut closest = f64::INFINITY;
+    let (outcome, reason) = loop {
+        let (sample, end) = run.advance();
+        for (i, joint) in s.robot.joints.iter().enumerate() {
+            closest = closest.min(sample.q[i] - joint.lower).min(joint.upper - sample.q[i]);
+        }
+        if let Some((outcome, event)) = end {
+            break (outcome, event.to_string());
+        }
+    };
+    assert_eq!(outcome, Outcome::Aborted, "{reason}");
+    assert!(reason.contains("blocked: joint 4 (lwr_a3)"), "{reason}");
+    assert!(
+        closest >= LIMIT_CLEARANCE - 1e-3,
+        "a joint came {closest} rad from its limit"
+    );
+}
+
+#[test]
+fn a_locked_latch_ends_blocked_below_30_n() {
+    let summary = run(
+        &setup("microwave.toml", &["mechanism.latch.release=1000"]),
+        &mut NoObserver,
+        None,
+    )
+    .unwrap();
+    assert_eq!(summary.outcome, Outcome::Aborted, "{summary:?}");
+    let reason = summary.abort_reason.as_deref().unwrap_or_default();
+    assert!(reason.starts_with("blocked: "), "{reason}");
+    assert!(summary.peak_force_measured < 30.0, "{summary:?}");
+}
+
+/// `drawer.toml` without its `initial_q`, written to a scratch folder.
+fn drawer_without_initial_q(test: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(common::scene("drawer.toml")).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("initial_q"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let path = scratch(test).join("drawer.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn the_velocity_filter_corrects_a_first_guess_45_degrees_off_on_a_sliding_door() {
+    let path = drawer_without_initial_q("sliding-door");
+    for guess in ["[0.707107, -0.707107, 0.0]", "[-0.707107, -0.707107, 0.0]"] {
+        // A door sliding sideways (-y) with 2 N friction and 2 N s/m damping.
+        let sets = [
+            "mechanism.handle=[0.5, 0.2, 0.4]".to_string(),
+            "mechanism.axis=[0.0, -1.0, 0.0]".to_string(),
+            "mechanism.friction=2".to_string(),
+            "mechanism.damping=2".to_string(),
+            format!("controller.estimator.direction={guess}"),
+        ];
+        let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+        let s = seven(prepare(&path, &overrides).unwrap());
+        let mut run = Run::new(&s);
+        let (mut corrected_at, mut worst_after) = (None, 0.0f64);
+        let outcome = loop {
+            let (sample, end) = run.advance();
+            let off = sample.d.angle(&sample.tangent).to_degrees();
+            if corrected_at.is_none() && off < 2.0 {
+                corrected_at = Some(sample.t);
+            }
+            if corrected_at.is_some() {
+                worst_after = worst_after.max(off);
+            }
+            if let Some((outcome, _)) = end {
+                break outcome;
+            }
+        };
+        assert_eq!(outcome, Outcome::Opened, "guess {guess}");
+        let corrected_at = corrected_at.expect("d came within 2 degrees of the guide");
+        assert!(
+            corrected_at < 3.0,
+            "guess {guess}: corrected only after {corrected_at} s"
+        );
+        assert!(
+            worst_after < 5.0,
+            "guess {guess}: d strayed {worst_after} degrees afterwards"
+        );
+    }
+}
+
+#[test]
+fn a_scene_without_initial_q_gets_a_start_pose_and_opens() {
+    let path = drawer_without_initial_q("no-initial-q");
+    let s = seven(prepare(&path, &[]).unwrap());
+    assert!(s.robot.within_limits(&s.q0, 0.05), "{:?}", s.q0);
+    let summary = run(&s, &mut NoObserver, None).unwrap();
+    assert_eq!(summary.outcome, Outcome::Opened, "{summary:?}");
+    assert_eq!(summary.q0.len(), 7);
+}
+
+#[test]
+fn an_initial_q_whose_start_sits_on_a_joint_limit_is_refused_naming_it() {
+    // Joint 7 turns the tool about its own z axis, which the start pose leaves free:
+    // seeded on its limit, the start stays there.
+    let path = common::scene("drawer_vertical.toml");
+    let (code, _, stderr) = common::mechlab(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "robot.initial_q=[0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 2.967]",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    let expected = format!(
+        "error: {}: robot.initial_q: the start it leads to lies ",
+        path.display()
+    );
+    assert!(stderr.starts_with(&expected), "{stderr}");
+    assert!(stderr.contains("joint 7 (lwr_a6)"), "{stderr}");
+}
