@@ -34,6 +34,10 @@ pub enum OrientationMode {
     Align,
     /// As `Align`, but leave the rotation about y_ee free (caging grasp).
     Caging,
+    /// No orientation goal: a wrench task (Table I) on the rotational subspace
+    /// regulates the estimated moment at the tool to zero, so that the tool turns
+    /// with the handle however it was grasped and puts no moment on the mechanism.
+    Comply,
 }
 
 /// The task for the remaining degrees of freedom (section III.D).
@@ -201,7 +205,11 @@ impl<const N: usize> ConstrainedManipulation<N> {
         );
         let gain = cfg.orientation_gain;
         let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
-        if cfg.orientation == OrientationMode::Hold {
+        if cfg.orientation == OrientationMode::Comply {
+            // sigma_2d = 0 for the moment, with Lambda_2 = 1 / Delta T as for task 1.
+            let goal = Goal::Value(Vector6::zeros());
+            stack.push(Task::new(TaskType::Wrench, rotational(), 1.0 / cfg.dt, goal)?)?;
+        } else if cfg.orientation == OrientationMode::Hold {
             let goal = Goal::Pose(at(self.initial_rotation));
             stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?)?;
         } else {
@@ -250,6 +258,8 @@ impl<const N: usize> ConstrainedManipulation<N> {
         let (x_ee, z_ee) = (rotation * Vector3::x(), rotation * Vector3::z());
         match self.config.orientation {
             OrientationMode::Hold => (self.initial_rotation * rotation.inverse()).scaled_axis(),
+            // Eq. 11 with no orientation goal.
+            OrientationMode::Comply => Vector3::zeros(),
             OrientationMode::Align | OrientationMode::Caging => {
                 let twist = (twist_reference(&self.initial_rotation, &z_ee) * rotation.inverse()).scaled_axis();
                 let turn = -z_ee.cross(d);

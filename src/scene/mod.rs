@@ -829,6 +829,7 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
                 ("align", OrientationMode::Align),
                 ("hold", OrientationMode::Hold),
                 ("caging", OrientationMode::Caging),
+                ("comply", OrientationMode::Comply),
             ],
         )?
         .unwrap_or(OrientationMode::Align);
