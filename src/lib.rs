@@ -9,6 +9,7 @@ pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scene;
+pub mod reach;
 pub mod setup;
 pub mod sim;
 pub mod study;

@@ -4,8 +4,10 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 use mechlab::commands::{self, RunArgs};
+use mechlab::study::generate::{GenerateArgs, generate_command};
 use mechlab::study::merge::{MergeArgs, merge_command};
 use mechlab::study::report::{ReportArgs, report_command};
+use mechlab::study::suite::{SuiteArgs, suite_command};
 use mechlab::study::sweep::{SweepArgs, sweep_command};
 
 #[derive(Parser)]
@@ -70,12 +72,55 @@ enum Command {
         #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
         shard: Option<String>,
     },
-    /// Join the shard directories of one sweep into one, as if run on one machine.
+    /// Write random scene files of household mechanisms (drawers, doors and lids, sliding
+    /// doors, latched doors) that the bundled LWR can reach and follow while opening.
+    ///
+    /// Scene i depends only on --seed, i and --kind. Every file passes `mechlab check`;
+    /// its header comment and its `class` key say what was drawn (README: the distribution).
+    Generate {
+        /// How many scenes.
+        #[arg(long, value_name = "N")]
+        count: usize,
+        /// Seed of the random draws.
+        #[arg(long, value_name = "S")]
+        seed: u64,
+        /// Output directory (must be absent, empty or an earlier `generate` output).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Classes to draw, in turn: drawer, door, sliding_door, latched_door [default: all].
+        #[arg(long, value_name = "CLASS,...")]
+        kind: Option<String>,
+    },
+    /// Run many scenes in parallel and summarise them per class.
+    ///
+    /// Validates every scene first (exit 2, nothing run, if one is invalid); writes
+    /// DIR/results.csv (one row per scene: file, class, the --json fields, then run,
+    /// stiffness, kappa, estimator) and DIR/suite.json, and prints opened %, time to open
+    /// (median, 95th percentile), peak force and RMS f_perp per class and overall, then
+    /// the scenes that did not open. Exit code 0 when every scene opened, 1 otherwise.
+    Suite {
+        /// Scene files, and folders whose *.toml files are scenes (taken in name order).
+        #[arg(required = true, value_name = "SCENE_OR_DIR")]
+        inputs: Vec<PathBuf>,
+        /// Runs at a time [default: one per core; never more than the scenes].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        jobs: Option<u32>,
+        /// Output directory [default: suite-<first input's name>, with -shard-K-of-N for a shard].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Override a key of every scene: KEY=VALUE, VALUE a TOML value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Run only shard K of N: scenes K, K + N, K + 2N, ... (0 <= K < N).
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+        shard: Option<String>,
+    },
+    /// Join the shard directories of one sweep or one suite into one, as if run on one machine.
     Merge {
         /// The shard directories, together holding every run once.
         #[arg(required = true, value_name = "DIR")]
         dirs: Vec<PathBuf>,
-        /// Output directory [default: sweep-<scene name>].
+        /// Output directory [default: sweep-<scene name>, or suite-<name> for a suite].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -119,6 +164,25 @@ fn main() {
             overs,
             jobs: jobs.map(|n| n as usize),
             out,
+            shard,
+        }),
+        Command::Generate { count, seed, out, kind } => generate_command(&GenerateArgs {
+            count,
+            seed,
+            out,
+            kinds: kind,
+        }),
+        Command::Suite {
+            inputs,
+            jobs,
+            out,
+            sets,
+            shard,
+        } => suite_command(&SuiteArgs {
+            inputs,
+            jobs: jobs.map(|n| n as usize),
+            out,
+            sets,
             shard,
         }),
         Command::Merge { dirs, out } => merge_command(&MergeArgs { dirs, out }),

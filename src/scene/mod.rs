@@ -24,6 +24,8 @@ pub struct Scene {
     pub path: PathBuf,
     pub name: String,
     pub description: Option<String>,
+    /// `class`: what kind of mechanism this is (`mechlab suite` groups by it), if the file says.
+    pub class: Option<String>,
     pub sim: SimSettings,
     pub robot: RobotSettings,
     pub mechanism: Mechanism,
@@ -276,6 +278,7 @@ impl Scene {
         const TOP: &[&str] = &[
             "name",
             "description",
+            "class",
             "sim",
             "robot",
             "mechanism",
@@ -290,6 +293,10 @@ impl Scene {
             return Err(root.error("name", "must not be empty"));
         }
         let description = root.string("description")?;
+        let class = root.string("class")?;
+        if class.as_ref().is_some_and(|c| c.trim().is_empty()) {
+            return Err(root.error("class", "must not be empty"));
+        }
         let empty = Table::new();
         let sub = |key: &str, allowed: &[&str]| -> Result<Section, InputError> {
             Ok(root
@@ -382,6 +389,7 @@ impl Scene {
             path: path.to_path_buf(),
             name,
             description,
+            class,
             sim,
             robot,
             mechanism,

@@ -1,12 +1,15 @@
-//! `mechlab merge`: joins the shards of a sweep into one directory, as if the
-//! sweep had run on one machine.
+//! `mechlab merge`: joins the shards of a sweep or of a suite into one
+//! directory, as if the study had run on one machine.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::commands::{EXIT_OPENED, report_input_error};
 use crate::error::InputError;
 use crate::study::plan::Shard;
-use crate::study::store::{MANIFEST, Manifest, Results, SERIES, StagedDir, SweepDir, run_list, series_path};
+use crate::study::store::{
+    Results, SERIES, SUITE_MANIFEST, StagedDir, StudyDir, StudyManifest, SuiteDir, SweepDir, run_list, series_path,
+};
+use crate::study::suite::print_suite;
 use crate::study::sweep::print_runs;
 
 /// Options of `mechlab merge`.
@@ -17,58 +20,54 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// `mechlab merge`: returns the exit code.
+/// `mechlab merge`: returns the exit code. The first directory says whether the
+/// shards are a suite's (`suite.json`) or a sweep's.
 pub fn merge_command(args: &MergeArgs) -> i32 {
-    match merge(args) {
-        Ok(dir) => {
-            print_runs(&dir);
-            EXIT_OPENED
-        }
+    let suite = args.dirs.first().is_some_and(|d| d.join(SUITE_MANIFEST).is_file());
+    let merged = if suite {
+        merge::<crate::study::store::SuiteManifest>(args).map(|dir: SuiteDir| print_suite(&dir))
+    } else {
+        merge::<crate::study::store::Manifest>(args).map(|dir: SweepDir| print_runs(&dir))
+    };
+    match merged {
+        Ok(()) => EXIT_OPENED,
         Err(e) => report_input_error(&e),
     }
 }
 
-fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
+fn merge<M: StudyManifest>(args: &MergeArgs) -> Result<StudyDir<M>, InputError> {
     let shards = args
         .dirs
         .iter()
-        .map(|dir| SweepDir::open(dir))
+        .map(|dir| StudyDir::<M>::open(dir))
         .collect::<Result<Vec<_>, _>>()?;
     let first = shards.first().expect("clap requires a directory");
     for shard in &shards[1..] {
         if let Some(difference) = first.manifest.difference(&shard.manifest) {
             return Err(InputError::new(
                 &shard.path,
-                MANIFEST,
+                M::FILE,
                 format!(
-                    "is not a shard of the same sweep as {}: they differ in {difference}",
+                    "is not a shard of the same {} as {}: they differ in {difference}",
+                    M::COMMAND,
                     first.path.display()
                 ),
             ));
         }
     }
     check_coverage(&shards)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", first.manifest.scene_name)));
-    let staged = StagedDir::create(&out, "--out")?;
+    let out = args.out.clone().unwrap_or_else(|| first.manifest.default_merge_out());
+    let staged = StagedDir::create(&out, "--out", M::FILE)?;
     let cannot_write = |e: std::io::Error| InputError::new(&out, "--out", format!("cannot write: {e}"));
-    std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
+    if M::HAS_SERIES {
+        std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
+    }
     let mut rows = Vec::new();
     for shard in &shards {
         for (record, row) in shard.records.iter().zip(&shard.results.rows) {
-            std::fs::copy(
-                series_path(&shard.path, record.run),
-                series_path(staged.path(), record.run),
-            )
-            .map_err(|e| {
-                InputError::new(
-                    &shard.path,
-                    format!("{SERIES}/{}.csv", record.run),
-                    format!("cannot copy: {e}"),
-                )
-            })?;
+            if M::HAS_SERIES {
+                copy_series(&shard.path, staged.path(), record.run)?;
+            }
             rows.push((record.run, row.clone()));
         }
     }
@@ -77,33 +76,36 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, InputError> {
         rows: rows.into_iter().map(|(_, row)| row).collect(),
         ..first.results.clone()
     };
-    let manifest = Manifest {
-        shard: Shard::WHOLE,
-        ..first.manifest.clone()
-    };
     results
         .write(staged.path())
-        .and_then(|()| manifest.write(staged.path()))
+        .and_then(|()| first.manifest.with_shard(Shard::WHOLE).write(staged.path()))
         .and_then(|()| staged.commit())
         .map_err(cannot_write)?;
-    SweepDir::open(&out)
+    StudyDir::open(&out)
 }
 
-/// Every run of the product in exactly one shard.
-fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
-    let total = shards[0].manifest.total_runs;
-    let mut holder: Vec<Option<&SweepDir>> = vec![None; total];
+/// Copies run `run`'s series from a shard into the merged directory.
+fn copy_series(shard: &Path, merged: &Path, run: usize) -> Result<(), InputError> {
+    std::fs::copy(series_path(shard, run), series_path(merged, run))
+        .map(drop)
+        .map_err(|e| InputError::new(shard, format!("{SERIES}/{run}.csv"), format!("cannot copy: {e}")))
+}
+
+/// Every run of the study in exactly one shard.
+fn check_coverage<M: StudyManifest>(shards: &[StudyDir<M>]) -> Result<(), InputError> {
+    let total = shards[0].manifest.total_runs();
+    let mut holder: Vec<Option<&StudyDir<M>>> = vec![None; total];
     for shard in shards {
         for run in shard.manifest.runs() {
             if let Some(other) = holder[run] {
                 return Err(InputError::new(
                     &shard.path,
-                    MANIFEST,
+                    M::FILE,
                     format!(
                         "shard {} overlaps {} (shard {}): both hold run {run}",
-                        shard.manifest.shard,
+                        shard.manifest.shard(),
                         other.path.display(),
-                        other.manifest.shard
+                        other.manifest.shard()
                     ),
                 ));
             }
@@ -114,10 +116,10 @@ fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
     if missing.is_empty() {
         return Ok(());
     }
-    let count = shards[0].manifest.shard.count;
-    let hint = if shards.iter().all(|s| s.manifest.shard.count == count) {
+    let count = shards[0].manifest.shard().count;
+    let hint = if shards.iter().all(|s| s.manifest.shard().count == count) {
         let absent: Vec<String> = (0..count)
-            .filter(|index| shards.iter().all(|s| s.manifest.shard.index != *index))
+            .filter(|index| shards.iter().all(|s| s.manifest.shard().index != *index))
             .map(|index| Shard { index, count }.to_string())
             .collect();
         format!(": shard {} not given", absent.join(", "))
@@ -128,8 +130,9 @@ fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
         &shards[0].path,
         "shards",
         format!(
-            "runs {} of the {total} in the sweep are missing{hint}",
-            run_list(&missing)
+            "runs {} of the {total} in the {} are missing{hint}",
+            run_list(&missing),
+            M::COMMAND
         ),
     ))
 }

@@ -1,11 +1,16 @@
 //! Studies over many runs: `mechlab sweep` (the product of swept values, in
-//! parallel, optionally one shard of it), `mechlab merge` (shards into one) and
-//! `mechlab report` (the paper's comparison table and Fig. 5/6).
+//! parallel, optionally one shard of it), `mechlab generate` (a benchmark of
+//! random mechanisms), `mechlab suite` (many scenes in parallel, summarised per
+//! class), `mechlab merge` (shards into one) and `mechlab report` (the paper's
+//! comparison table and Fig. 5/6).
 
+pub mod batch;
+pub mod generate;
 pub mod merge;
 pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod store;
+pub mod suite;
 pub mod sweep;
 pub mod table;

@@ -478,6 +478,8 @@ mod tests {
         RunRecord {
             strategy: "hierarchical".into(),
             outcome: Outcome::Opened,
+            abort_reason: None,
+            opening: 0.0,
             time_to_open: None,
             sim_time: 0.0,
             steps,

@@ -1,23 +1,92 @@
-//! A sweep directory on disk: `sweep.json` (the manifest), `results.csv` (one row
-//! per run) and `series/<run>.csv` (the per-step forces the plots need).
-//! Sweeps and merges build a directory under a temporary name and move it into
-//! place when complete; single files are written to a temporary name and renamed.
+//! Study directories on disk. A sweep's: `sweep.json` (the manifest), `results.csv`
+//! (one row per run) and `series/<run>.csv` (the per-step forces the plots need);
+//! a suite's: `suite.json` and `results.csv`. Sweeps, suites, merges and generated
+//! benchmarks build a directory under a temporary name and move it into place when
+//! complete; single files are written to a temporary name and renamed.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use csv::StringRecord;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::run::{Observer, Outcome, StepSample, Summary};
+use crate::scene::{Scene, estimator_name};
 use crate::sim::World;
 use crate::study::plan::{Product, Shard};
 
 pub const MANIFEST: &str = "sweep.json";
+pub const SUITE_MANIFEST: &str = "suite.json";
 pub const RESULTS: &str = "results.csv";
 pub const SERIES: &str = "series";
+
+/// The manifest of a study directory (a sweep's or a suite's): what merge and
+/// report check before they trust the directory.
+pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
+    /// The manifest's file name in the directory.
+    const FILE: &'static str;
+    /// The command that writes such directories, for messages.
+    const COMMAND: &'static str;
+    /// Whether the directory holds `series/<run>.csv`.
+    const HAS_SERIES: bool;
+
+    /// The runs of the whole study.
+    fn total_runs(&self) -> usize;
+    /// The part of the study this directory holds.
+    fn shard(&self) -> Shard;
+    /// The same manifest for another part of the study.
+    fn with_shard(&self, shard: Shard) -> Self;
+    /// The names of the leading columns of `results.csv` (before the `--json` fields).
+    fn leading_keys(&self) -> Vec<String>;
+    /// What makes `other` part of a different study, if anything.
+    fn difference(&self, other: &Self) -> Option<&'static str>;
+    /// What is inconsistent inside the manifest: (key, reason).
+    fn problem(&self) -> Option<(&'static str, String)>;
+    /// The directory a merge writes by default.
+    fn default_merge_out(&self) -> PathBuf;
+
+    /// The run indices this directory holds.
+    fn runs(&self) -> Vec<usize> {
+        self.shard().runs(self.total_runs()).collect()
+    }
+
+    fn read(dir: &Path) -> Result<Self, InputError> {
+        let path = dir.join(Self::FILE);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            InputError::new(
+                dir,
+                Self::FILE,
+                format!(
+                    "cannot read ({e}); is this a directory written by `mechlab {}`?",
+                    Self::COMMAND
+                ),
+            )
+        })?;
+        let manifest: Self = serde_json::from_str(&text).map_err(|e| {
+            InputError::new(&path, "file", format!("not a {} manifest: {e}", Self::COMMAND))
+        })?;
+        let Shard { index, count } = manifest.shard();
+        if count == 0 || index >= count {
+            return Err(InputError::new(
+                &path,
+                "shard",
+                format!("{index}/{count} is not a shard"),
+            ));
+        }
+        if let Some((key, reason)) = manifest.problem() {
+            return Err(InputError::new(&path, key, reason));
+        }
+        Ok(manifest)
+    }
+
+    fn write(&self, dir: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("a manifest serialises");
+        std::fs::write(dir.join(Self::FILE), text + "\n")
+    }
+}
 
 /// What a sweep directory holds, so that merge and report can check it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,15 +104,29 @@ pub struct Manifest {
     pub shard: Shard,
 }
 
-impl Manifest {
-    /// The run indices this directory holds.
-    pub fn runs(&self) -> Vec<usize> {
-        self.shard.runs(self.total_runs).collect()
+impl StudyManifest for Manifest {
+    const FILE: &'static str = MANIFEST;
+    const COMMAND: &'static str = "sweep";
+    const HAS_SERIES: bool = true;
+
+    fn total_runs(&self) -> usize {
+        self.total_runs
     }
 
-    /// What makes `other` part of a different sweep, if anything (shards and the
-    /// path the scene was named by aside).
-    pub fn difference(&self, other: &Manifest) -> Option<&'static str> {
+    fn shard(&self) -> Shard {
+        self.shard
+    }
+
+    fn with_shard(&self, shard: Shard) -> Self {
+        Manifest { shard, ..self.clone() }
+    }
+
+    fn leading_keys(&self) -> Vec<String> {
+        self.product.keys().map(str::to_string).collect()
+    }
+
+    /// Shards and the path the scene was named by aside.
+    fn difference(&self, other: &Manifest) -> Option<&'static str> {
         if self.scene_name != other.scene_name {
             Some("the scene name")
         } else if self.scene_toml != other.scene_toml {
@@ -57,43 +140,113 @@ impl Manifest {
         }
     }
 
-    pub fn read(dir: &Path) -> Result<Manifest, InputError> {
-        let path = dir.join(MANIFEST);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            InputError::new(
-                dir,
-                MANIFEST,
-                format!("cannot read ({e}); is this a directory written by `mechlab sweep`?"),
-            )
-        })?;
-        let manifest: Manifest = serde_json::from_str(&text)
-            .map_err(|e| InputError::new(&path, "file", format!("not a sweep manifest: {e}")))?;
-        let Shard { index, count } = manifest.shard;
-        if count == 0 || index >= count {
-            return Err(InputError::new(
-                &path,
-                "shard",
-                format!("{index}/{count} is not a shard"),
-            ));
-        }
-        if manifest.product.run_count() != Some(manifest.total_runs) {
-            return Err(InputError::new(
-                &path,
+    fn problem(&self) -> Option<(&'static str, String)> {
+        (self.product.run_count() != Some(self.total_runs)).then(|| {
+            (
                 "total_runs",
-                format!("{} is not the number of runs of the product", manifest.total_runs),
-            ));
-        }
-        Ok(manifest)
+                format!("{} is not the number of runs of the product", self.total_runs),
+            )
+        })
     }
 
-    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        let text = serde_json::to_string_pretty(self).expect("a manifest serialises");
-        std::fs::write(dir.join(MANIFEST), text + "\n")
+    fn default_merge_out(&self) -> PathBuf {
+        PathBuf::from(format!("sweep-{}", self.scene_name))
     }
 }
 
-/// What a sweep knows about a run beyond its `--json` summary: its index in the
-/// product and the settings the report groups by, whether swept or from the scene.
+/// One scene of a suite as its manifest holds it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SuiteScene {
+    /// The scene file as the suite found it.
+    pub file: String,
+    /// The scene's class (its `class` key, else its mechanism kind).
+    pub class: String,
+    /// FNV-1a hash of the file's text, hex: shards must have run the same files.
+    pub digest: String,
+}
+
+/// What a suite directory holds (`suite.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SuiteManifest {
+    /// Names the default output directory (`suite-<name>`).
+    pub name: String,
+    /// Every scene of the suite in run order, also those outside this shard.
+    pub scenes: Vec<SuiteScene>,
+    /// The `--set` overrides applied to every scene, as given.
+    pub sets: Vec<String>,
+    pub mechlab_version: String,
+    /// The runs held here: this shard of the scenes.
+    pub shard: Shard,
+}
+
+impl StudyManifest for SuiteManifest {
+    const FILE: &'static str = SUITE_MANIFEST;
+    const COMMAND: &'static str = "suite";
+    const HAS_SERIES: bool = false;
+
+    fn total_runs(&self) -> usize {
+        self.scenes.len()
+    }
+
+    fn shard(&self) -> Shard {
+        self.shard
+    }
+
+    fn with_shard(&self, shard: Shard) -> Self {
+        SuiteManifest { shard, ..self.clone() }
+    }
+
+    fn leading_keys(&self) -> Vec<String> {
+        SUITE_KEYS.iter().map(|k| k.to_string()).collect()
+    }
+
+    /// Shards and the folder the scenes were found in aside.
+    fn difference(&self, other: &SuiteManifest) -> Option<&'static str> {
+        let identity = |m: &SuiteManifest| -> Vec<(String, String)> {
+            m.scenes
+                .iter()
+                .map(|s| {
+                    let name = Path::new(&s.file).file_name().unwrap_or_default();
+                    (name.to_string_lossy().into_owned(), s.digest.clone())
+                })
+                .collect()
+        };
+        if identity(self) != identity(other) {
+            Some("the scene list (file names or contents)")
+        } else if self.sets != other.sets {
+            Some("the --set overrides")
+        } else if self.mechlab_version != other.mechlab_version {
+            Some("the mechlab version")
+        } else {
+            None
+        }
+    }
+
+    fn problem(&self) -> Option<(&'static str, String)> {
+        self.scenes
+            .is_empty()
+            .then(|| ("scenes", "a suite has at least one scene".to_string()))
+    }
+
+    fn default_merge_out(&self) -> PathBuf {
+        PathBuf::from(format!("suite-{}", self.name))
+    }
+}
+
+/// The leading columns of a suite's `results.csv`.
+pub const SUITE_KEYS: [&str; 2] = ["file", "class"];
+
+/// FNV-1a (64 bit) of `text`, as 16 hex digits: stable across builds and platforms.
+pub fn digest(text: &str) -> String {
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{hash:016x}")
+}
+
+/// What a study knows about a run beyond its `--json` summary: its index (in the
+/// product, or in the suite's scene list) and the settings the report groups by,
+/// whether swept or from the scene.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunFacts {
     pub run: usize,
@@ -104,11 +257,29 @@ pub struct RunFacts {
     pub estimator: String,
 }
 
+impl RunFacts {
+    /// The facts of run `run` of `scene`.
+    pub fn of(run: usize, scene: &Scene) -> RunFacts {
+        let k = &scene.robot.stiffness;
+        let stiffness = if k.iter().all(|x| *x == k[0]) {
+            k[0].to_string()
+        } else {
+            toml::Value::Array(k.iter().map(|x| toml::Value::Float(*x)).collect()).to_string()
+        };
+        RunFacts {
+            run,
+            stiffness,
+            kappa: scene.controller.kappa,
+            estimator: estimator_name(&scene.controller.estimator).to_string(),
+        }
+    }
+}
+
 /// A run as `results.csv` holds it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FinishedRun {
-    /// The swept values, as cells.
-    pub swept: Vec<String>,
+    /// The leading cells: a sweep's swept values, a suite's file and class.
+    pub leading: Vec<String>,
     pub summary: Summary,
     pub facts: RunFacts,
 }
@@ -118,6 +289,8 @@ pub struct FinishedRun {
 pub struct RunRecord {
     pub strategy: String,
     pub outcome: Outcome,
+    pub abort_reason: Option<String>,
+    pub opening: f64,
     pub time_to_open: Option<f64>,
     pub sim_time: f64,
     pub steps: u64,
@@ -130,38 +303,39 @@ pub struct RunRecord {
     pub estimator: String,
 }
 
-/// `results.csv`: the swept keys, the `--json` fields, then the [`RunFacts`].
+/// `results.csv`: the leading keys (a sweep's swept keys, a suite's file and
+/// class), the `--json` fields, then the [`RunFacts`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Results {
     pub header: StringRecord,
-    /// How many leading columns are swept keys.
+    /// How many leading columns there are.
     pub swept: usize,
     pub rows: Vec<StringRecord>,
 }
 
 impl Results {
-    /// The table of finished runs, in run order; `runs` is not empty.
-    pub fn new(product: &Product, runs: &[FinishedRun]) -> Results {
+    /// The table of finished runs, in run order, under the leading columns `keys`.
+    pub fn new(keys: &[String], runs: &[FinishedRun]) -> Results {
         let records: Vec<_> = runs
             .iter()
-            .map(|run| (&run.swept, csv_record(&(&run.summary, &run.facts))))
+            .map(|run| (&run.leading, csv_record(&(&run.summary, &run.facts))))
             .collect();
         let header = records
             .first()
-            .map(|(_, (fields, _))| product.keys().chain(fields.iter()).collect())
+            .map(|(_, (fields, _))| keys.iter().map(String::as_str).chain(fields.iter()).collect())
             .unwrap_or_default();
         let rows = records
             .iter()
-            .map(|(swept, (_, values))| swept.iter().map(String::as_str).chain(values.iter()).collect())
+            .map(|(leading, (_, values))| leading.iter().map(String::as_str).chain(values.iter()).collect())
             .collect();
         Results {
             header,
-            swept: product.axes.len(),
+            swept: keys.len(),
             rows,
         }
     }
 
-    /// Reads `dir/results.csv`; `swept` is the number of swept keys.
+    /// Reads `dir/results.csv`; `swept` is the number of leading columns.
     pub fn read(dir: &Path, swept: usize) -> Result<Results, InputError> {
         let path = dir.join(RESULTS);
         let problem = |e: &dyn std::fmt::Display| InputError::new(dir, RESULTS, format!("cannot read: {e}"));
@@ -188,7 +362,7 @@ impl Results {
         self.header.iter().position(|h| h == name)
     }
 
-    /// The swept keys.
+    /// The leading keys.
     pub fn keys(&self) -> impl Iterator<Item = &str> {
         self.header.iter().take(self.swept)
     }
@@ -206,39 +380,47 @@ impl Results {
     }
 }
 
-/// A sweep directory read back and checked: its rows are the manifest's runs, in order.
+/// A study directory read back and checked: its rows are the manifest's runs, in order.
 #[derive(Clone, Debug)]
-pub struct SweepDir {
+pub struct StudyDir<M> {
     pub path: PathBuf,
-    pub manifest: Manifest,
+    pub manifest: M,
     pub results: Results,
     pub records: Vec<RunRecord>,
 }
 
-impl SweepDir {
-    pub fn open(dir: &Path) -> Result<SweepDir, InputError> {
-        let manifest = Manifest::read(dir)?;
-        let results = Results::read(dir, manifest.product.axes.len())?;
+/// A sweep directory.
+pub type SweepDir = StudyDir<Manifest>;
+/// A suite directory.
+pub type SuiteDir = StudyDir<SuiteManifest>;
+
+impl<M: StudyManifest> StudyDir<M> {
+    pub fn open(dir: &Path) -> Result<StudyDir<M>, InputError> {
+        let manifest = M::read(dir)?;
+        let keys = manifest.leading_keys();
+        let results = Results::read(dir, keys.len())?;
         let problem = |reason: String| InputError::new(dir, RESULTS, reason);
-        if !results.keys().eq(manifest.product.keys()) {
+        if !results.keys().eq(keys.iter().map(String::as_str)) {
             return Err(problem(format!(
-                "its first columns ({}) are not the swept keys of {MANIFEST} ({})",
+                "its first columns ({}) are not the leading keys of {} ({})",
                 results.keys().collect::<Vec<_>>().join(", "),
-                manifest.product.keys().collect::<Vec<_>>().join(", ")
+                M::FILE,
+                keys.join(", ")
             )));
         }
         let records = results.records().map_err(problem)?;
         let runs: Vec<usize> = records.iter().map(|r| r.run).collect();
         if runs != manifest.runs() {
             return Err(problem(format!(
-                "holds runs {} but {MANIFEST} says shard {} of {} runs: runs {}",
+                "holds runs {} but {} says shard {} of {} runs: runs {}",
                 run_list(&runs),
-                manifest.shard,
-                manifest.total_runs,
+                M::FILE,
+                manifest.shard(),
+                manifest.total_runs(),
                 run_list(&manifest.runs())
             )));
         }
-        Ok(SweepDir {
+        Ok(StudyDir {
             path: dir.to_path_buf(),
             manifest,
             results,
@@ -335,7 +517,7 @@ pub fn read_series(dir: &Path, run: usize) -> Result<Vec<SeriesRow>, InputError>
         .map_err(problem)
 }
 
-/// A sweep directory being written under a temporary name beside its target.
+/// A study directory being written under a temporary name beside its target.
 /// Dropped without [`StagedDir::commit`], it leaves nothing behind.
 pub struct StagedDir {
     target: PathBuf,
@@ -344,9 +526,10 @@ pub struct StagedDir {
 }
 
 impl StagedDir {
-    /// Starts writing `target`, which must be absent, empty or an earlier sweep
-    /// directory (which the commit replaces). `flag` names the option it came from.
-    pub fn create(target: &Path, flag: &str) -> Result<StagedDir, InputError> {
+    /// Starts writing `target`, which must be absent, empty or an earlier output
+    /// of the same command, recognised by its file `marker` (the commit replaces
+    /// it). `flag` names the option it came from.
+    pub fn create(target: &Path, flag: &str, marker: &str) -> Result<StagedDir, InputError> {
         let error = |reason: String| InputError::new(target, flag, reason);
         let name = target
             .file_name()
@@ -354,9 +537,9 @@ impl StagedDir {
         if target.exists() {
             let entries = std::fs::read_dir(target)
                 .map_err(|e| error(format!("exists and cannot be listed as a directory: {e}")))?;
-            if entries.count() > 0 && !target.join(MANIFEST).is_file() {
+            if entries.count() > 0 && !target.join(marker).is_file() {
                 return Err(error(format!(
-                    "exists and is not a sweep directory (no {MANIFEST}); choose another directory"
+                    "exists and is not an earlier output of this command (no {marker}); choose another directory"
                 )));
             }
         }
@@ -379,7 +562,7 @@ impl StagedDir {
         &self.target
     }
 
-    /// Moves the contents into place, replacing an earlier sweep directory there.
+    /// Moves the contents into place, replacing an earlier output there.
     pub fn commit(mut self) -> std::io::Result<()> {
         let name = self.target.file_name().expect("checked in create");
         let old = sibling(&self.target, name, "old");

@@ -1,20 +1,20 @@
 //! `mechlab sweep`: every run of the product, validated first, then simulated in
 //! parallel into a sweep directory.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
-use toml::{Table as TomlTable, Value};
+use toml::Table as TomlTable;
 
-use crate::commands::{EXIT_INTERRUPTED, EXIT_NOT_OPENED, EXIT_OPENED, interrupt_flag, report_input_error};
+use crate::commands::{EXIT_INTERRUPTED, interrupt_flag, report_input_error};
 use crate::error::InputError;
 use crate::run::{Outcome, run};
-use crate::scene::{Override, Scene, apply_overrides, estimator_name, parse_toml, read_text};
+use crate::scene::{Override, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
+use crate::study::batch::{commit_study, exit_code, parse_shard, run_parallel, thread_pool};
 use crate::study::plan::{Axis, MAX_RUNS, Product, Shard, cell, describe_point};
-use crate::study::store::{FinishedRun, Manifest, RESULTS, Results, RunFacts, SeriesWriter, StagedDir, SweepDir};
+use crate::study::store::{FinishedRun, MANIFEST, Manifest, RESULTS, RunFacts, SeriesWriter, StagedDir, SweepDir};
 use crate::study::table::{Align, Table};
 use crate::with_setup;
 
@@ -46,13 +46,7 @@ struct Plan {
 
 /// `mechlab sweep`: returns the exit code.
 pub fn sweep_command(args: &SweepArgs) -> i32 {
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .expect("a thread pool can be started");
+    let pool = thread_pool(args.jobs, usize::MAX);
     let plan = match pool.install(|| plan(args)) {
         Ok(plan) => plan,
         Err(e) => return report_input_error(&e),
@@ -61,7 +55,7 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&plan.manifest.scene_name, plan.manifest.shard));
-    let staged = match StagedDir::create(&out, "--out") {
+    let staged = match StagedDir::create(&out, "--out", MANIFEST) {
         Ok(staged) => staged,
         Err(e) => return report_input_error(&e),
     };
@@ -74,23 +68,14 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
         eprintln!("interrupted: nothing written to {}", out.display());
         return EXIT_INTERRUPTED;
     }
-    let results = Results::new(&plan.manifest.product, &finished);
-    let written = results
-        .write(staged.path())
-        .and_then(|()| plan.manifest.write(staged.path()))
-        .and_then(|()| staged.commit());
-    if let Err(e) = written {
+    if let Err(e) = commit_study(staged, &plan.manifest, &finished) {
         return report_input_error(&InputError::new(&out, "--out", format!("cannot write: {e}")));
     }
     match SweepDir::open(&out) {
         Ok(dir) => print_runs(&dir),
         Err(e) => return report_input_error(&e),
     }
-    if finished.iter().all(|run| run.summary.outcome == Outcome::Opened) {
-        EXIT_OPENED
-    } else {
-        EXIT_NOT_OPENED
-    }
+    exit_code(&finished)
 }
 
 /// `sweep-<scene name>`, with the shard when it is one.
@@ -125,20 +110,7 @@ fn plan(args: &SweepArgs) -> Result<Plan, InputError> {
             format!("the product of the swept values has more than {MAX_RUNS} runs"),
         )
     })?;
-    let shard = match &args.shard {
-        None => Shard::WHOLE,
-        Some(text) => Shard::parse(text).map_err(|reason| InputError::new(path, "--shard", reason))?,
-    };
-    if shard.count > total {
-        return Err(InputError::new(
-            path,
-            "--shard",
-            format!(
-                "{shard}: {} shards for a sweep of {total} runs would leave some empty; use N <= {total}",
-                shard.count
-            ),
-        ));
-    }
+    let shard = parse_shard(path, args.shard.as_deref(), total)?;
     let mut run_table = table;
     run_table.remove("sweep");
     // Every run is validated, also outside this shard: all shards fail alike.
@@ -181,54 +153,15 @@ fn set_up(path: &Path, table: &TomlTable, point: &[Override]) -> Result<AnySetup
 /// Simulates the plan's runs in the current thread pool, writing their series into
 /// `dir`. Returns them in run order; after an interrupt, what finished.
 fn execute(plan: &Plan, dir: &Path, interrupt: &AtomicBool) -> std::io::Result<Vec<FinishedRun>> {
-    let bar = progress_bar(plan.runs.len());
-    let finished: Vec<Option<FinishedRun>> = plan
-        .runs
-        .par_iter()
-        .map(|planned| {
-            if interrupt.load(Ordering::SeqCst) {
-                return Ok(None);
-            }
-            let mut series = SeriesWriter::create(dir, planned.run)?;
-            let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
-            bar.inc(1);
-            Ok(Some(FinishedRun {
-                swept: planned.point.iter().map(|o| cell(&o.value)).collect(),
-                summary,
-                facts: facts(planned),
-            }))
+    run_parallel(&plan.runs, "sweep", interrupt, |planned| {
+        let mut series = SeriesWriter::create(dir, planned.run)?;
+        let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
+        Ok(FinishedRun {
+            leading: planned.point.iter().map(|o| cell(&o.value)).collect(),
+            summary,
+            facts: RunFacts::of(planned.run, planned.setup.scene()),
         })
-        .collect::<std::io::Result<_>>()?;
-    bar.finish_and_clear();
-    Ok(finished.into_iter().flatten().collect())
-}
-
-/// The settings of a run the report groups by.
-fn facts(planned: &PlannedRun) -> RunFacts {
-    let scene = planned.setup.scene();
-    let k = &scene.robot.stiffness;
-    let stiffness = if k.iter().all(|x| *x == k[0]) {
-        k[0].to_string()
-    } else {
-        Value::Array(k.iter().map(|x| Value::Float(*x)).collect()).to_string()
-    };
-    RunFacts {
-        run: planned.run,
-        stiffness,
-        kappa: scene.controller.kappa,
-        estimator: estimator_name(&scene.controller.estimator).to_string(),
-    }
-}
-
-/// Runs done out of `len`, on stderr when it is a terminal.
-fn progress_bar(len: usize) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    indicatif::ProgressBar::new(len as u64).with_style(
-        indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
-            .expect("valid template"),
-    )
+    })
 }
 
 /// Prints the table of a sweep directory's runs and a one-line account.

@@ -1,0 +1,225 @@
+//! Whether the arm can follow a mechanism's opening: with a rigid grasp the tool
+//! frame moves with the handle, so at opening x it must reach the start tool
+//! pose carried along by the mechanism's motion, position and full orientation.
+//! The path is followed by continuation from the start configuration (damped
+//! least squares, joint centering in the null space), in small steps, within
+//! the joint limits. Setup level: robot and scene only, so `check` can use it.
+
+use std::fmt;
+
+use nalgebra::{Isometry3, Matrix6, SMatrix, Translation3, UnitQuaternion};
+
+use crate::robot::{JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use crate::scene::{Mechanism, MechanismKind};
+
+/// How closely the opening path is followed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathOptions {
+    /// Largest travel of the handle between two checked points [m].
+    pub max_step: f64,
+    /// Every joint must stay this far inside its limits [rad].
+    pub limit_margin: f64,
+    /// A point counts as reached within this position error [m] and orientation error [rad].
+    pub tolerance: f64,
+    /// Iterations per point.
+    pub max_iterations: usize,
+    /// Lowest manipulability sqrt(det(J J^T)) allowed along the path.
+    pub min_manipulability: f64,
+}
+
+impl Default for PathOptions {
+    fn default() -> Self {
+        PathOptions {
+            max_step: 0.01,
+            limit_margin: 0.0,
+            tolerance: 1e-4,
+            max_iterations: 200,
+            min_manipulability: 0.0,
+        }
+    }
+}
+
+/// Why the path cannot be followed at some opening.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PathProblem {
+    /// The start configuration or a solution lies within the margin of joint `joint`'s limit (0-based).
+    JointLimit { joint: usize },
+    /// The tool pose is out of reach: the closest the solver came.
+    OutOfReach { position_error: f64, angle_error: f64 },
+    /// The solution is too close to a singularity.
+    Singular { manipulability: f64 },
+}
+
+/// Where and why the opening path cannot be followed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathFailure {
+    /// The opening [m or rad] at which the tool cannot follow.
+    pub opening: f64,
+    pub problem: PathProblem,
+}
+
+impl fmt::Display for PathFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "at opening {:.4}: ", self.opening)?;
+        match self.problem {
+            PathProblem::JointLimit { joint } => write!(f, "joint {} would have to pass its limit", joint + 1),
+            PathProblem::OutOfReach {
+                position_error,
+                angle_error,
+            } => write!(
+                f,
+                "the tool cannot reach the handle with the grasp's orientation (closest: {position_error:.3} m away, \
+                 {:.1} deg off)",
+                angle_error.to_degrees()
+            ),
+            PathProblem::Singular { manipulability } => {
+                write!(f, "the arm passes a singularity (manipulability {manipulability:.4})")
+            }
+        }
+    }
+}
+
+/// How well the path was followed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathReach<const N: usize> {
+    /// Points checked, the start included.
+    pub points: usize,
+    /// Smallest distance of any joint from its limit along the path [rad].
+    pub limit_margin: f64,
+    /// Smallest manipulability along the path.
+    pub manipulability: f64,
+    /// The configuration at the end of the path.
+    pub q_end: JointVector<N>,
+}
+
+/// The pose the mechanism's motion by opening `x` applies to points fixed to its moving part.
+pub fn mechanism_motion(mechanism: &Mechanism, x: f64) -> Isometry3<f64> {
+    match mechanism.kind {
+        MechanismKind::Prismatic => Isometry3::from_parts(
+            Translation3::from(mechanism.axis.into_inner() * x),
+            UnitQuaternion::identity(),
+        ),
+        MechanismKind::Revolute { hinge } => {
+            Translation3::from(hinge)
+                * UnitQuaternion::from_axis_angle(&mechanism.axis, x)
+                * Translation3::from(-hinge)
+        }
+    }
+}
+
+/// Length of the handle's path from closed to `opening` [m].
+pub fn handle_travel(mechanism: &Mechanism, opening: f64) -> f64 {
+    match mechanism.kind {
+        MechanismKind::Prismatic => opening.abs(),
+        MechanismKind::Revolute { .. } => opening.abs() * mechanism.handle_radius(),
+    }
+}
+
+/// Manipulability sqrt(det(J J^T)) of the tool Jacobian at `q`.
+pub fn manipulability<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>) -> f64 {
+    let jac = tcp_jacobian(robot, &forward_kinematics(robot, q));
+    (jac * jac.transpose()).determinant().max(0.0).sqrt()
+}
+
+/// Smallest distance of a joint of `q` from its limits, and that joint.
+fn limit_margin<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>) -> (f64, usize) {
+    (0..N)
+        .map(|i| ((q[i] - robot.joints[i].lower).min(robot.joints[i].upper - q[i]), i))
+        .fold((f64::INFINITY, 0), |best, m| if m.0 < best.0 { m } else { best })
+}
+
+/// Follows the opening from closed (at `q0`, the tool on the handle) to `opening`
+/// with a rigid grasp: the tool pose at x is the start pose moved by the mechanism.
+/// Checks points at most `options.max_step` of handle travel apart.
+pub fn follow_opening<const N: usize>(
+    robot: &RobotModel<N>,
+    mechanism: &Mechanism,
+    q0: &JointVector<N>,
+    opening: f64,
+    options: &PathOptions,
+) -> Result<PathReach<N>, PathFailure> {
+    let fail = |opening: f64, problem| Err(PathFailure { opening, problem });
+    let start = forward_kinematics(robot, q0).tcp;
+    let (mut margin, joint) = limit_margin(robot, q0);
+    if margin < options.limit_margin {
+        return fail(0.0, PathProblem::JointLimit { joint });
+    }
+    let mut lowest = manipulability(robot, q0);
+    if lowest < options.min_manipulability {
+        return fail(0.0, PathProblem::Singular { manipulability: lowest });
+    }
+    let intervals = (handle_travel(mechanism, opening) / options.max_step).ceil().max(1.0) as usize;
+    let mut q = *q0;
+    for k in 1..=intervals {
+        let x = opening * k as f64 / intervals as f64;
+        let target = mechanism_motion(mechanism, x) * start;
+        q = track(robot, &q, &target, options).map_err(|problem| PathFailure { opening: x, problem })?;
+        let (m, joint) = limit_margin(robot, &q);
+        if m < options.limit_margin {
+            return fail(x, PathProblem::JointLimit { joint });
+        }
+        margin = margin.min(m);
+        let w = manipulability(robot, &q);
+        if w < options.min_manipulability {
+            return fail(x, PathProblem::Singular { manipulability: w });
+        }
+        lowest = lowest.min(w);
+    }
+    Ok(PathReach {
+        points: intervals + 1,
+        limit_margin: margin,
+        manipulability: lowest,
+        q_end: q,
+    })
+}
+
+/// Damped least-squares steps from `seed` to the tool pose `target`, the joints
+/// kept inside their limits (less the margin) and drawn towards mid-range in the
+/// null space of the tool Jacobian.
+fn track<const N: usize>(
+    robot: &RobotModel<N>,
+    seed: &JointVector<N>,
+    target: &Isometry3<f64>,
+    options: &PathOptions,
+) -> Result<JointVector<N>, PathProblem> {
+    // Small, so that the centering leaks little into the tool pose (the damped
+    // projector's leak grows with DAMPING^2); near singularities the step cap holds.
+    const DAMPING: f64 = 1e-3;
+    const CENTERING_GAIN: f64 = 0.05;
+    const MAX_JOINT_STEP: f64 = 0.1;
+    let lower = robot.lower_limits().add_scalar(options.limit_margin);
+    let upper = robot.upper_limits().add_scalar(-options.limit_margin);
+    let mid = robot.mid_range();
+    let mut q = *seed;
+    let mut errors = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..options.max_iterations {
+        let poses = forward_kinematics(robot, &q);
+        let position_error = target.translation.vector - poses.tcp.translation.vector;
+        let rotation_error = (target.rotation * poses.tcp.rotation.inverse()).scaled_axis();
+        errors = (position_error.norm(), rotation_error.norm());
+        if errors.0 < options.tolerance && errors.1 < options.tolerance {
+            return Ok(q);
+        }
+        let jac = tcp_jacobian(robot, &poses);
+        let mut error = Vector6::zeros();
+        error.fixed_rows_mut::<3>(0).copy_from(&position_error);
+        error.fixed_rows_mut::<3>(3).copy_from(&rotation_error);
+        let Some(gram) = (jac * jac.transpose() + Matrix6::identity() * DAMPING.powi(2)).cholesky() else {
+            break;
+        };
+        let null_projector = SMatrix::<f64, N, N>::identity() - jac.transpose() * gram.solve(&jac);
+        let mut step: JointVector<N> = jac.transpose() * gram.solve(&error) + null_projector * (mid - q) * CENTERING_GAIN;
+        let largest = step.amax();
+        if largest > MAX_JOINT_STEP {
+            step *= MAX_JOINT_STEP / largest;
+        }
+        q = (q + step).sup(&lower).inf(&upper);
+    }
+    match (0..N).find(|&i| q[i] <= lower[i] || q[i] >= upper[i]) {
+        Some(joint) => Err(PathProblem::JointLimit { joint }),
+        None => Err(PathProblem::OutOfReach {
+            position_error: errors.0,
+            angle_error: errors.1,
+        }),
+    }
+}

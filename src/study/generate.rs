@@ -1,0 +1,597 @@
+//! `mechlab generate`: random scene files of household mechanisms for the
+//! bundled LWR, as a benchmark. A scene's mechanism (class, mass, friction,
+//! damping, spring, latch, size, travel) is drawn once and never re-drawn; its
+//! placement (where it stands, how it faces the arm, the grasp's approach) is
+//! re-drawn until the arm can put its tool on the handle and follow the whole
+//! opening within its joint limits ([`crate::reach::follow_opening`]). The
+//! distribution is in the README; each file's header comment names its draws.
+//! Scene i depends only on the seed, i and the classes, not on the count.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::commands::{EXIT_OPENED, emit, report_input_error};
+use crate::error::InputError;
+use crate::reach::{PathOptions, PathReach, follow_opening};
+use crate::robot::{AnyRobot, IkOptions, JointVector, RobotModel, ToolTarget, robot_from_urdf, solve_tool_target};
+use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
+use crate::setup::AnySetup;
+use crate::study::store::{StagedDir, write_text};
+
+/// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
+pub const GENERATE_MANIFEST: &str = "generate.json";
+/// The classes of mechanism, as the `class` key names them.
+pub const CLASSES: [&str; 4] = ["drawer", "door", "sliding_door", "latched_door"];
+/// `sim.duration` of every generated scene [s].
+pub const DURATION_S: f64 = 60.0;
+/// `robot.stiffness` of every generated scene [N m/rad].
+pub const STIFFNESS: f64 = 50.0;
+/// Placements drawn per scene before `generate` gives up.
+pub const MAX_PLACEMENTS: usize = 2000;
+/// Start configurations tried per placement.
+const SEEDS_PER_PLACEMENT: usize = 6;
+/// Along the whole opening every joint keeps this far from its limits [rad].
+pub const LIMIT_MARGIN: f64 = 0.1;
+/// Along the whole opening the manipulability stays above this.
+pub const MIN_MANIPULABILITY: f64 = 0.01;
+/// Height of the bundled LWR's shoulder (joints A1/A2) above its base [m].
+pub const SHOULDER_HEIGHT: f64 = 0.3105;
+/// Largest number of scenes in one call.
+pub const MAX_COUNT: usize = 100_000;
+
+/// Options of `mechlab generate`.
+#[derive(Clone, Debug, Default)]
+pub struct GenerateArgs {
+    pub count: usize,
+    pub seed: u64,
+    pub out: PathBuf,
+    /// `--kind drawer,door,...`: the classes to draw from; default all.
+    pub kinds: Option<String>,
+}
+
+/// `generate.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerateManifest {
+    pub mechlab_version: String,
+    pub seed: u64,
+    pub count: usize,
+    pub kinds: Vec<String>,
+    pub files: Vec<String>,
+    /// Placements drawn per scene, in file order.
+    pub placements: Vec<usize>,
+}
+
+/// SplitMix64: a small generator with good statistics; one stream per scene.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// The stream of scene `index` under `seed`.
+    pub fn for_scene(seed: u64, index: u64) -> Rng {
+        let mut mix = Rng(seed);
+        let base = mix.next_u64();
+        Rng(base ^ index.wrapping_mul(0xD1B5_4A32_D192_ED03))
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.uniform(0.0, 1.0) < p
+    }
+
+    /// One of `n` choices, uniformly.
+    pub fn index(&mut self, n: usize) -> usize {
+        ((self.uniform(0.0, 1.0) * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// Where a door's hinge line runs, seen from the arm facing the front.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Hinge {
+    Left,
+    Right,
+    /// A flap or lid: the hinge line horizontal above the handle.
+    Top,
+}
+
+impl Hinge {
+    fn name(self) -> &'static str {
+        match self {
+            Hinge::Left => "left",
+            Hinge::Right => "right",
+            Hinge::Top => "top",
+        }
+    }
+}
+
+/// What the mechanism is: drawn once per scene, never re-drawn.
+#[derive(Clone, Debug)]
+struct Mechanism {
+    class: &'static str,
+    mass: f64,
+    friction: f64,
+    damping: f64,
+    spring: f64,
+    /// `stop.opening` [m or rad].
+    opening: f64,
+    /// Doors: handle distance from the hinge line [m].
+    radius: f64,
+    hinge: Hinge,
+    /// Sliding doors: slides to the arm's right (else left).
+    slides_right: bool,
+    /// Latched doors: (release [N m], engage [rad]).
+    latch: Option<(f64, f64)>,
+}
+
+/// Beyond `stop.opening` the range leaves this much room before the end stop [m], [rad].
+const PRISMATIC_RANGE_ROOM: f64 = 0.05;
+const REVOLUTE_RANGE_ROOM: f64 = 0.2;
+
+impl Mechanism {
+    fn draw(class: &'static str, rng: &mut Rng) -> Mechanism {
+        let mass = rng.uniform(0.2, 5.0);
+        let door = |rng: &mut Rng, hinges: &[Hinge]| {
+            let hinge = hinges[rng.index(hinges.len())];
+            (
+                rng.uniform(0.0, 3.0),
+                rng.uniform(0.0, 1.0),
+                rng.uniform(0.2, 0.6),
+                hinge,
+                rng.uniform(50f64.to_radians(), 90f64.to_radians()),
+            )
+        };
+        let base = Mechanism {
+            class,
+            mass,
+            friction: 0.0,
+            damping: 0.0,
+            spring: 0.0,
+            opening: 0.0,
+            radius: 0.0,
+            hinge: Hinge::Left,
+            slides_right: false,
+            latch: None,
+        };
+        match class {
+            "drawer" => Mechanism {
+                friction: rng.uniform(0.0, 10.0),
+                damping: rng.uniform(0.0, 5.0),
+                spring: if rng.chance(1.0 / 3.0) { rng.uniform(5.0, 40.0) } else { 0.0 },
+                opening: rng.uniform(0.15, 0.35),
+                ..base
+            },
+            "sliding_door" => Mechanism {
+                friction: rng.uniform(0.0, 10.0),
+                damping: rng.uniform(0.0, 5.0),
+                opening: rng.uniform(0.15, 0.35),
+                slides_right: rng.chance(0.5),
+                ..base
+            },
+            "door" => {
+                let (friction, damping, radius, hinge, opening) = door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]);
+                Mechanism {
+                    friction,
+                    damping,
+                    radius,
+                    hinge,
+                    opening,
+                    ..base
+                }
+            }
+            _ => {
+                let (friction, damping, radius, hinge, opening) = door(rng, &[Hinge::Left, Hinge::Right]);
+                let latch = Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05)));
+                Mechanism {
+                    friction,
+                    damping,
+                    radius,
+                    hinge,
+                    opening,
+                    latch,
+                    ..base
+                }
+            }
+        }
+    }
+
+    fn revolute(&self) -> bool {
+        self.radius > 0.0
+    }
+}
+
+/// Where the mechanism stands and how the arm grasps it: re-drawn until reachable.
+#[derive(Clone, Debug)]
+struct Placement {
+    /// Handle: azimuth about the base axis [rad], distance from the shoulder [m],
+    /// elevation seen from the shoulder [rad].
+    azimuth: f64,
+    distance: f64,
+    elevation: f64,
+    /// The front's normal turned this far from facing the base axis, about z [rad].
+    yaw: f64,
+    /// Drawers: the opening direction raised this far above horizontal [rad].
+    tilt: f64,
+    /// The approach this far off minus the handle normal [rad], towards `approach_turn`.
+    approach_off: f64,
+    approach_turn: f64,
+}
+
+impl Placement {
+    fn draw(mechanism: &Mechanism, rng: &mut Rng) -> Placement {
+        Placement {
+            azimuth: rng.uniform(-180f64.to_radians(), 180f64.to_radians()),
+            distance: rng.uniform(0.4, 0.95),
+            elevation: rng.uniform(-30f64.to_radians(), 45f64.to_radians()),
+            yaw: rng.uniform(-60f64.to_radians(), 60f64.to_radians()),
+            tilt: if mechanism.class == "drawer" {
+                rng.uniform(-45f64.to_radians(), 45f64.to_radians())
+            } else {
+                0.0
+            },
+            approach_off: rng.uniform(0.0, 30f64.to_radians()),
+            approach_turn: rng.uniform(0.0, std::f64::consts::TAU),
+        }
+    }
+}
+
+/// The geometry a mechanism and its placement give, in world coordinates.
+struct Geometry {
+    handle: Vector3<f64>,
+    /// Opening direction (prismatic) or hinge axis (revolute).
+    axis: Unit<Vector3<f64>>,
+    hinge: Option<Vector3<f64>>,
+    approach: Unit<Vector3<f64>>,
+    /// The handle normal: out of the front, towards the arm.
+    normal: Unit<Vector3<f64>>,
+}
+
+fn geometry(m: &Mechanism, p: &Placement) -> Geometry {
+    let z = Vector3::z();
+    let horizontal = p.distance * p.elevation.cos();
+    let handle = Vector3::new(
+        horizontal * p.azimuth.cos(),
+        horizontal * p.azimuth.sin(),
+        SHOULDER_HEIGHT + p.distance * p.elevation.sin(),
+    );
+    let facing = Vector3::new(-p.azimuth.cos(), -p.azimuth.sin(), 0.0);
+    let front = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw) * facing;
+    // The arm's right, looking at the front.
+    let right = z.cross(&front).normalize();
+    let normal = Unit::new_normalize(front * p.tilt.cos() + z * p.tilt.sin());
+    let (axis, hinge) = if m.revolute() {
+        let (hinge, line) = match m.hinge {
+            Hinge::Left => (handle - right * m.radius, z),
+            Hinge::Right => (handle + right * m.radius, z),
+            Hinge::Top => (handle + z * m.radius, right),
+        };
+        // Opening (positive rotation) moves the handle out along the normal.
+        let sign = line.cross(&(handle - hinge)).dot(&normal).signum();
+        (Unit::new_normalize(line * sign), Some(hinge))
+    } else if m.class == "sliding_door" {
+        (Unit::new_normalize(if m.slides_right { right } else { -right }), None)
+    } else {
+        (normal, None)
+    };
+    let off = right * p.approach_turn.cos() + normal.cross(&right) * p.approach_turn.sin();
+    let approach = Unit::new_normalize(-normal.into_inner() * p.approach_off.cos() + off * p.approach_off.sin());
+    Geometry {
+        handle,
+        axis,
+        hinge,
+        approach,
+        normal,
+    }
+}
+
+/// `[x, y, z]` with `digits` decimals (no negative zeros).
+fn vector(v: &Vector3<f64>, digits: usize) -> String {
+    let round = |x: f64| {
+        let scale = 10f64.powi(digits as i32);
+        (x * scale).round() / scale + 0.0
+    };
+    format!(
+        "[{:.digits$}, {:.digits$}, {:.digits$}]",
+        round(v.x),
+        round(v.y),
+        round(v.z)
+    )
+}
+
+/// The scene file's text; `initial_q` is the start configuration's seed.
+fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry, initial_q: &[f64]) -> String {
+    let mut t = String::new();
+    let q: Vec<String> = initial_q.iter().map(|x| format!("{x:.4}")).collect();
+    let _ = writeln!(t, "{header}class = \"{}\"\nname = \"{name}\"", m.class);
+    let _ = writeln!(t, "\n[sim]\nduration = {DURATION_S:.1}");
+    let _ = writeln!(t, "\n[robot]\ninitial_q = [{}]\nstiffness = {STIFFNESS:.1}", q.join(", "));
+    let kind = if m.revolute() { "revolute" } else { "prismatic" };
+    let _ = writeln!(t, "\n[mechanism]\nkind = \"{kind}\"\naxis = {}", vector(&g.axis, 6));
+    if let Some(hinge) = g.hinge {
+        let _ = writeln!(t, "hinge = {}", vector(&hinge, 4));
+    }
+    let room = if m.revolute() { REVOLUTE_RANGE_ROOM } else { PRISMATIC_RANGE_ROOM };
+    let _ = writeln!(
+        t,
+        "handle = {}\nmass = {:.3}\nrange = [0.0, {:.4}]\nfriction = {:.3}\ndamping = {:.3}\nspring = {:.3}",
+        vector(&g.handle, 4),
+        m.mass,
+        m.opening + room,
+        m.friction,
+        m.damping,
+        m.spring
+    );
+    if let Some((release, engage)) = m.latch {
+        let _ = writeln!(t, "\n[mechanism.latch]\nrelease = {release:.3}\nengage = {engage:.4}");
+    }
+    let _ = writeln!(t, "\n[grasp]\napproach = {}", vector(&g.approach, 6));
+    // The first guess: straight back out of the handle, never the true tangent.
+    let _ = writeln!(
+        t,
+        "\n[controller.estimator]\nkind = \"velocity_filter\"\ndirection = {}",
+        vector(&-g.approach.into_inner(), 6)
+    );
+    let _ = writeln!(t, "\n[stop]\nopening = {:.4}", m.opening);
+    t
+}
+
+/// The header comment: class, the mechanism's draws and the placement's.
+fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &Geometry, attempts: usize) -> String {
+    let deg = f64::to_degrees;
+    let mut h = format!(
+        "# Generated by `mechlab generate --seed {seed}` (mechlab {}), scene {index}: class {}.\n",
+        env!("CARGO_PKG_VERSION"),
+        m.class
+    );
+    let what = match m.class {
+        "drawer" => format!(
+            "opening {:.3} m along the handle normal; mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m, \
+             return spring {:.3} N/m",
+            m.opening, m.mass, m.friction, m.damping, m.spring
+        ),
+        "sliding_door" => format!(
+            "slides {:.3} m to the arm's {}, sideways to the handle normal; mass {:.3} kg, friction {:.3} N, \
+             damping {:.3} N s/m",
+            m.opening,
+            if m.slides_right { "right" } else { "left" },
+            m.mass,
+            m.friction,
+            m.damping
+        ),
+        _ => format!(
+            "hinge {}, handle {:.3} m from it, opening {:.1} deg; mass {:.3} kg, friction {:.3} N m, damping {:.3} N m \
+             s/rad{}",
+            m.hinge.name(),
+            m.radius,
+            deg(m.opening),
+            m.mass,
+            m.friction,
+            m.damping,
+            m.latch
+                .map(|(release, engage)| format!("; latch releases at {release:.3} N m within {engage:.4} rad"))
+                .unwrap_or_default()
+        ),
+    };
+    let _ = writeln!(h, "# Mechanism (drawn once): {what}.");
+    let _ = writeln!(
+        h,
+        "# Placement (draw {attempts}): handle at azimuth {:.1} deg, {:.3} m from the shoulder at elevation \
+         {:.1} deg; front turned {:.1} deg from facing the base, tilted {:.1} deg; approach {:.1} deg off the handle normal \
+         {}.",
+        deg(p.azimuth),
+        p.distance,
+        deg(p.elevation),
+        deg(p.yaw),
+        deg(p.tilt),
+        deg(p.approach_off),
+        vector(&g.normal, 3)
+    );
+    h
+}
+
+/// A placed scene: its file text and how many placements were drawn.
+struct Placed {
+    text: String,
+    attempts: usize,
+}
+
+/// Draws scene `index` and places it; `None` if no placement in [`MAX_PLACEMENTS`] works.
+fn place_scene<const N: usize>(
+    robot: &RobotModel<N>,
+    seed: u64,
+    index: usize,
+    kinds: &[&'static str],
+    file: &Path,
+) -> Option<Placed> {
+    let mut rng = Rng::for_scene(seed, index as u64);
+    let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
+    let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
+    let path_options = PathOptions {
+        limit_margin: LIMIT_MARGIN,
+        min_manipulability: MIN_MANIPULABILITY,
+        ..PathOptions::default()
+    };
+    for attempt in 1..=MAX_PLACEMENTS {
+        let placement = Placement::draw(&mechanism, &mut rng);
+        let g = geometry(&mechanism, &placement);
+        let head = header(seed, index, &mechanism, &placement, &g, attempt);
+        // The scene as the file will say it (rounded), with a provisional seed.
+        let provisional = scene_text(&head, &name, &mechanism, &g, robot.mid_range().as_slice());
+        let Ok(scene) = parse_toml(file, &provisional).and_then(|table| Scene::from_table(file, &table)) else {
+            continue;
+        };
+        let Some(q0) = start_configuration(robot, &scene, &path_options, &mut rng) else {
+            continue;
+        };
+        let text = scene_text(&head, &name, &mechanism, &g, q0.as_slice());
+        // The same validation `check` does, then the path from the start it finds.
+        let checked = parse_toml(file, &text)
+            .and_then(|table| Scene::from_table(file, &table))
+            .and_then(AnySetup::new);
+        let Ok(setup) = checked else { continue };
+        let q0 = setup.q0();
+        let q0 = JointVector::<N>::from_column_slice(&q0);
+        let scene = setup.scene();
+        if follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
+            return Some(Placed { text, attempts: attempt });
+        }
+    }
+    None
+}
+
+/// The best of a few start configurations that put the tool on the handle and
+/// follow the whole opening: the one that keeps farthest from the joint limits.
+fn start_configuration<const N: usize>(
+    robot: &RobotModel<N>,
+    scene: &Scene,
+    options: &PathOptions,
+    rng: &mut Rng,
+) -> Option<JointVector<N>> {
+    let target = ToolTarget {
+        position: scene.mechanism.handle,
+        z_axis: scene.grasp.approach,
+    };
+    let ik = IkOptions {
+        max_iterations: 300,
+        limit_margin: LIMIT_MARGIN,
+        ..IkOptions::default()
+    };
+    let (lower, upper, mid) = (robot.lower_limits(), robot.upper_limits(), robot.mid_range());
+    let azimuth = target.position.y.atan2(target.position.x);
+    let mut best: Option<(PathReach<N>, JointVector<N>)> = None;
+    for _ in 0..SEEDS_PER_PLACEMENT {
+        let mut seed = JointVector::<N>::from_fn(|i, _| {
+            let half = if robot.is_limited(i) { 0.6 * (upper[i] - lower[i]) / 2.0 } else { 1.0 };
+            mid[i] + rng.uniform(-half, half)
+        });
+        seed[0] = azimuth.clamp(lower[0], upper[0]);
+        let Ok(q0) = solve_tool_target(robot, &seed, &target, &ik) else {
+            continue;
+        };
+        let Ok(reach) = follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, options) else {
+            continue;
+        };
+        if best.as_ref().is_none_or(|(b, _)| reach.limit_margin > b.limit_margin) {
+            best = Some((reach, q0));
+        }
+    }
+    best.map(|(_, q0)| q0)
+}
+
+/// The classes of `--kind`, in the order given.
+fn parse_kinds(out: &Path, kinds: Option<&str>) -> Result<Vec<&'static str>, InputError> {
+    let Some(text) = kinds else {
+        return Ok(CLASSES.to_vec());
+    };
+    let mut chosen = Vec::new();
+    for word in text.split(',').map(str::trim) {
+        let class = CLASSES.iter().find(|c| **c == word).ok_or_else(|| {
+            InputError::new(
+                out,
+                "--kind",
+                format!("\"{word}\" is not one of {}", CLASSES.join(", ")),
+            )
+        })?;
+        if chosen.contains(class) {
+            return Err(InputError::new(out, "--kind", format!("\"{word}\" is given more than once")));
+        }
+        chosen.push(*class);
+    }
+    Ok(chosen)
+}
+
+/// `mechlab generate`: returns the exit code.
+pub fn generate_command(args: &GenerateArgs) -> i32 {
+    match generate(args) {
+        Ok(manifest) => {
+            let mut counts = String::new();
+            for kind in &manifest.kinds {
+                let n = manifest.files.iter().filter(|f| f.ends_with(&format!("-{kind}.toml"))).count();
+                let _ = write!(counts, "{}{n} {kind}", if counts.is_empty() { "" } else { ", " });
+            }
+            let most = manifest.placements.iter().max().copied().unwrap_or(0);
+            let mean = manifest.placements.iter().sum::<usize>() as f64 / manifest.count as f64;
+            emit(&format!(
+                "wrote {} scenes ({counts}) to {}; placements drawn per scene: mean {mean:.1}, most {most}",
+                manifest.count,
+                args.out.display()
+            ));
+            EXIT_OPENED
+        }
+        Err(e) => report_input_error(&e),
+    }
+}
+
+fn generate(args: &GenerateArgs) -> Result<GenerateManifest, InputError> {
+    let out = &args.out;
+    if args.count == 0 || args.count > MAX_COUNT {
+        return Err(InputError::new(
+            out,
+            "--count",
+            format!("{} is not from 1 to {MAX_COUNT}", args.count),
+        ));
+    }
+    let kinds = parse_kinds(out, args.kinds.as_deref())?;
+    let staged = StagedDir::create(out, "--out", GENERATE_MANIFEST)?;
+    let width = (args.count - 1).to_string().len().max(4);
+    let names: Vec<String> = (0..args.count)
+        .map(|i| format!("{i:0width$}-{}.toml", kinds[i % kinds.len()]))
+        .collect();
+    let urdf = urdf_rs::read_from_string(BUNDLED_URDF).expect("the bundled URDF parses");
+    let robot = robot_from_urdf(&urdf, "tcp", Isometry3::identity()).expect("the bundled URDF is an arm");
+    let placed: Vec<Option<Placed>> = names
+        .par_iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let file = out.join(name);
+            match &robot {
+                AnyRobot::Six(r) => place_scene(r, args.seed, i, &kinds, &file),
+                AnyRobot::Seven(r) => place_scene(r, args.seed, i, &kinds, &file),
+            }
+        })
+        .collect();
+    let cannot_write = |e: std::io::Error| InputError::new(out, "--out", format!("cannot write: {e}"));
+    let mut placements = Vec::new();
+    for (i, (name, scene)) in names.iter().zip(placed).enumerate() {
+        let scene = scene.ok_or_else(|| {
+            InputError::new(
+                out,
+                "--seed",
+                format!(
+                    "scene {i} ({}) found no placement within the arm's reach in {MAX_PLACEMENTS} draws",
+                    kinds[i % kinds.len()]
+                ),
+            )
+        })?;
+        write_text(&staged.path().join(name), &scene.text).map_err(cannot_write)?;
+        placements.push(scene.attempts);
+    }
+    let manifest = GenerateManifest {
+        mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
+        seed: args.seed,
+        count: args.count,
+        kinds: kinds.iter().map(|k| k.to_string()).collect(),
+        files: names,
+        placements,
+    };
+    let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises") + "\n";
+    write_text(&staged.path().join(GENERATE_MANIFEST), &text)
+        .and_then(|()| staged.commit())
+        .map_err(cannot_write)?;
+    Ok(manifest)
+}
