@@ -5,11 +5,11 @@
 pub mod commands;
 pub mod control;
 pub mod error;
+pub mod reach;
 pub mod record;
 pub mod robot;
 pub mod run;
 pub mod scene;
-pub mod reach;
 pub mod setup;
 pub mod sim;
 pub mod study;

@@ -100,9 +100,7 @@ pub fn mechanism_motion(mechanism: &Mechanism, x: f64) -> Isometry3<f64> {
             UnitQuaternion::identity(),
         ),
         MechanismKind::Revolute { hinge } => {
-            Translation3::from(hinge)
-                * UnitQuaternion::from_axis_angle(&mechanism.axis, x)
-                * Translation3::from(-hinge)
+            Translation3::from(hinge) * UnitQuaternion::from_axis_angle(&mechanism.axis, x) * Translation3::from(-hinge)
         }
     }
 }
@@ -208,7 +206,8 @@ fn track<const N: usize>(
             break;
         };
         let null_projector = SMatrix::<f64, N, N>::identity() - jac.transpose() * gram.solve(&jac);
-        let mut step: JointVector<N> = jac.transpose() * gram.solve(&error) + null_projector * (mid - q) * CENTERING_GAIN;
+        let mut step: JointVector<N> =
+            jac.transpose() * gram.solve(&error) + null_projector * (mid - q) * CENTERING_GAIN;
         let largest = step.amax();
         if largest > MAX_JOINT_STEP {
             step *= MAX_JOINT_STEP / largest;

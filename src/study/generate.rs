@@ -172,7 +172,11 @@ impl Mechanism {
             "drawer" => Mechanism {
                 friction: rng.uniform(0.0, 10.0),
                 damping: rng.uniform(0.0, 5.0),
-                spring: if rng.chance(1.0 / 3.0) { rng.uniform(5.0, 40.0) } else { 0.0 },
+                spring: if rng.chance(1.0 / 3.0) {
+                    rng.uniform(5.0, 40.0)
+                } else {
+                    0.0
+                },
                 opening: rng.uniform(0.15, 0.35),
                 ..base
             },
@@ -319,13 +323,21 @@ fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry, initial_q: 
     let q: Vec<String> = initial_q.iter().map(|x| format!("{x:.4}")).collect();
     let _ = writeln!(t, "{header}class = \"{}\"\nname = \"{name}\"", m.class);
     let _ = writeln!(t, "\n[sim]\nduration = {DURATION_S:.1}");
-    let _ = writeln!(t, "\n[robot]\ninitial_q = [{}]\nstiffness = {STIFFNESS:.1}", q.join(", "));
+    let _ = writeln!(
+        t,
+        "\n[robot]\ninitial_q = [{}]\nstiffness = {STIFFNESS:.1}",
+        q.join(", ")
+    );
     let kind = if m.revolute() { "revolute" } else { "prismatic" };
     let _ = writeln!(t, "\n[mechanism]\nkind = \"{kind}\"\naxis = {}", vector(&g.axis, 6));
     if let Some(hinge) = g.hinge {
         let _ = writeln!(t, "hinge = {}", vector(&hinge, 4));
     }
-    let room = if m.revolute() { REVOLUTE_RANGE_ROOM } else { PRISMATIC_RANGE_ROOM };
+    let room = if m.revolute() {
+        REVOLUTE_RANGE_ROOM
+    } else {
+        PRISMATIC_RANGE_ROOM
+    };
     let _ = writeln!(
         t,
         "handle = {}\nmass = {:.3}\nrange = [0.0, {:.4}]\nfriction = {:.3}\ndamping = {:.3}\nspring = {:.3}",
@@ -448,7 +460,10 @@ fn place_scene<const N: usize>(
         let q0 = JointVector::<N>::from_column_slice(&q0);
         let scene = setup.scene();
         if follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
-            return Some(Placed { text, attempts: attempt });
+            return Some(Placed {
+                text,
+                attempts: attempt,
+            });
         }
     }
     None
@@ -476,7 +491,11 @@ fn start_configuration<const N: usize>(
     let mut best: Option<(PathReach<N>, JointVector<N>)> = None;
     for _ in 0..SEEDS_PER_PLACEMENT {
         let mut seed = JointVector::<N>::from_fn(|i, _| {
-            let half = if robot.is_limited(i) { 0.6 * (upper[i] - lower[i]) / 2.0 } else { 1.0 };
+            let half = if robot.is_limited(i) {
+                0.6 * (upper[i] - lower[i]) / 2.0
+            } else {
+                1.0
+            };
             mid[i] + rng.uniform(-half, half)
         });
         seed[0] = azimuth.clamp(lower[0], upper[0]);
@@ -508,7 +527,11 @@ fn parse_kinds(out: &Path, kinds: Option<&str>) -> Result<Vec<&'static str>, Inp
             )
         })?;
         if chosen.contains(class) {
-            return Err(InputError::new(out, "--kind", format!("\"{word}\" is given more than once")));
+            return Err(InputError::new(
+                out,
+                "--kind",
+                format!("\"{word}\" is given more than once"),
+            ));
         }
         chosen.push(*class);
     }
@@ -521,7 +544,11 @@ pub fn generate_command(args: &GenerateArgs) -> i32 {
         Ok(manifest) => {
             let mut counts = String::new();
             for kind in &manifest.kinds {
-                let n = manifest.files.iter().filter(|f| f.ends_with(&format!("-{kind}.toml"))).count();
+                let n = manifest
+                    .files
+                    .iter()
+                    .filter(|f| f.ends_with(&format!("-{kind}.toml")))
+                    .count();
                 let _ = write!(counts, "{}{n} {kind}", if counts.is_empty() { "" } else { ", " });
             }
             let most = manifest.placements.iter().max().copied().unwrap_or(0);

@@ -65,9 +65,8 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
                 ),
             )
         })?;
-        let manifest: Self = serde_json::from_str(&text).map_err(|e| {
-            InputError::new(&path, "file", format!("not a {} manifest: {e}", Self::COMMAND))
-        })?;
+        let manifest: Self = serde_json::from_str(&text)
+            .map_err(|e| InputError::new(&path, "file", format!("not a {} manifest: {e}", Self::COMMAND)))?;
         let Shard { index, count } = manifest.shard();
         if count == 0 || index >= count {
             return Err(InputError::new(

@@ -158,7 +158,11 @@ fn scene_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
                 .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "toml"))
                 .collect();
             if found.is_empty() {
-                return Err(InputError::new(input, "file", "the folder holds no scene files (*.toml)"));
+                return Err(InputError::new(
+                    input,
+                    "file",
+                    "the folder holds no scene files (*.toml)",
+                ));
             }
             found.sort();
             files.extend(found);
@@ -210,8 +214,14 @@ pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
 /// Prints the summary of a suite directory: a line per class and overall, then
 /// every scene that did not open with its reason.
 pub fn print_suite(dir: &SuiteDir) {
-    let class = dir.results.column("class").expect("a suite's results have a class column");
-    let file = dir.results.column("file").expect("a suite's results have a file column");
+    let class = dir
+        .results
+        .column("class")
+        .expect("a suite's results have a class column");
+    let file = dir
+        .results
+        .column("file")
+        .expect("a suite's results have a file column");
     let mut by_class: BTreeMap<&str, Vec<&RunRecord>> = BTreeMap::new();
     for (row, record) in dir.results.rows.iter().zip(&dir.records) {
         by_class.entry(&row[class]).or_default().push(record);
@@ -247,7 +257,10 @@ pub fn print_suite(dir: &SuiteDir) {
                 outcome.as_str().unwrap_or_default(),
                 r.opening,
                 r.sim_time,
-                r.abort_reason.as_ref().map(|reason| format!(": {reason}")).unwrap_or_default()
+                r.abort_reason
+                    .as_ref()
+                    .map(|reason| format!(": {reason}"))
+                    .unwrap_or_default()
             )
         })
         .collect();

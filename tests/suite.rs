@@ -1,0 +1,554 @@
+//! The generated benchmark and the suite runner: `generate` (determinism, every
+//! scene valid, the distribution), `suite` (rows, classes, summary, exit codes,
+//! bad input), suite shards and `merge`, and the opening-path check.
+
+mod common;
+
+use common::{mechlab, scratch, setup};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use mechlab::reach::{PathOptions, PathProblem, follow_opening};
+use nalgebra::Vector3;
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// `mechlab generate` into `out`; panics unless it succeeds.
+fn generate(out: &Path, count: usize, seed: u64, extra: &[&str]) {
+    let count = count.to_string();
+    let seed = seed.to_string();
+    let mut args = vec!["generate", "--count", &count, "--seed", &seed, "--out", s(out)];
+    args.extend(extra);
+    let (code, stdout, stderr) = mechlab(&args);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+}
+
+/// The scene files of a folder, by name, with their text.
+fn files(dir: &Path) -> BTreeMap<String, String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn vector(value: &toml::Value) -> Vector3<f64> {
+    let v: Vec<f64> = value
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_float().unwrap())
+        .collect();
+    Vector3::new(v[0], v[1], v[2])
+}
+
+fn number(table: &toml::Value, key: &str) -> f64 {
+    key.split('.').fold(table, |t, k| &t[k]).as_float().unwrap()
+}
+
+/// results.csv as header and rows, without the measured `wall_time_s` column.
+fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut reader = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let wall = header.iter().position(|h| h == "wall_time_s").unwrap();
+    let rows = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            r.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c.to_string())
+                .collect()
+        })
+        .collect();
+    (header.into_iter().filter(|h| h != "wall_time_s").collect(), rows)
+}
+
+#[test]
+fn generate_is_deterministic_for_a_seed_and_different_for_another() {
+    let dir = scratch("suite-determinism");
+    let (a, b, c, prefix) = (dir.join("a"), dir.join("b"), dir.join("c"), dir.join("prefix"));
+    generate(&a, 8, 5, &[]);
+    generate(&b, 8, 5, &[]);
+    generate(&c, 8, 6, &[]);
+    generate(&prefix, 3, 5, &[]);
+    let (fa, fb, fc) = (files(&a), files(&b), files(&c));
+    assert_eq!(fa.len(), 8);
+    assert_eq!(fa, fb, "the same seed gives the same files");
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fc.keys().collect::<Vec<_>>());
+    for (name, text) in &fa {
+        assert_ne!(text, &fc[name], "{name} is the same under another seed");
+    }
+    // Scene i depends on the seed and i, not on the count.
+    for (name, text) in files(&prefix) {
+        assert_eq!(text, fa[&name], "{name}");
+    }
+    // An earlier generate output is replaced in full; anything else is refused.
+    generate(&a, 2, 5, &[]);
+    assert_eq!(files(&a).len(), 2);
+    let (code, _, stderr) = mechlab(&["generate", "--count", "2", "--seed", "1", "--out", s(&dir)]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.starts_with(&format!("error: {}: --out: ", dir.display())),
+        "{stderr}"
+    );
+    let (code, _, stderr) = mechlab(&[
+        "generate",
+        "--count",
+        "2",
+        "--seed",
+        "1",
+        "--out",
+        s(&dir.join("d")),
+        "--kind",
+        "drawer,cupboard",
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains(": --kind: \"cupboard\" is not one of"), "{stderr}");
+    let (code, _, stderr) = mechlab(&["generate", "--count", "0", "--seed", "1", "--out", s(&dir.join("d"))]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains(": --count: "), "{stderr}");
+    assert!(!dir.join("d").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
+    let dir = scratch("suite-check");
+    let out = dir.join("gen");
+    generate(&out, 20, 3, &[]);
+    let scenes = files(&out);
+    assert_eq!(scenes.len(), 20);
+    let mut args = vec!["check".to_string()];
+    args.extend(scenes.keys().map(|name| s(&out.join(name)).to_string()));
+    let (code, stdout, stderr) = mechlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("ok: ")).count(), 20, "{stdout}");
+    for (name, text) in &scenes {
+        assert!(text.starts_with("# Generated by `mechlab generate --seed 3`"), "{name}");
+        let scene = toml::Value::Table(text.parse::<toml::Table>().unwrap());
+        let class = scene["class"].as_str().unwrap();
+        assert!(name.ends_with(&format!("-{class}.toml")), "{name}: {class}");
+        assert!(
+            text.contains(&format!("class {class}.")),
+            "{name}: the header names the class"
+        );
+        assert_eq!(number(&scene, "sim.duration"), 60.0);
+        // The default controller, the velocity filter, and minus the approach as the first guess.
+        let controller = scene["controller"].as_table().unwrap();
+        assert_eq!(controller.keys().collect::<Vec<_>>(), ["estimator"], "{name}");
+        let estimator = controller["estimator"].as_table().unwrap();
+        assert_eq!(estimator["kind"].as_str(), Some("velocity_filter"));
+        assert_eq!(estimator.len(), 2, "{name}: only kind and direction");
+        let approach = vector(&scene["grasp"]["approach"]);
+        assert!((vector(&estimator["direction"]) + approach).norm() < 1e-6, "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Smallest and largest of some values.
+fn extent(values: &[f64]) -> (f64, f64) {
+    values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    })
+}
+
+/// Every value inside [lo, hi], and the values spread over most of it.
+fn covers(what: &str, values: &[f64], lo: f64, hi: f64) {
+    let (min, max) = extent(values);
+    assert!(
+        min >= lo - 1e-9 && max <= hi + 1e-9,
+        "{what}: [{min}, {max}] leaves [{lo}, {hi}]"
+    );
+    let span = hi - lo;
+    assert!(
+        min < lo + 0.15 * span && max > hi - 0.15 * span,
+        "{what}: [{min}, {max}] does not cover [{lo}, {hi}]"
+    );
+}
+
+#[test]
+fn the_distribution_covers_every_class_and_its_ranges() {
+    let dir = scratch("suite-distribution");
+    let out = dir.join("gen");
+    generate(&out, 200, 11, &[]);
+    let mut by_class: BTreeMap<String, Vec<toml::Value>> = BTreeMap::new();
+    for text in files(&out).values() {
+        let scene = toml::Value::Table(text.parse::<toml::Table>().unwrap());
+        by_class
+            .entry(scene["class"].as_str().unwrap().to_string())
+            .or_default()
+            .push(scene);
+    }
+    let counts: Vec<(&str, usize)> = by_class.iter().map(|(c, v)| (c.as_str(), v.len())).collect();
+    assert_eq!(
+        counts,
+        [("door", 50), ("drawer", 50), ("latched_door", 50), ("sliding_door", 50)]
+    );
+    let values = |class: &str, key: &str| -> Vec<f64> { by_class[class].iter().map(|s| number(s, key)).collect() };
+    for class in by_class.keys() {
+        covers(&format!("{class} mass"), &values(class, "mechanism.mass"), 0.2, 5.0);
+    }
+    for class in ["drawer", "sliding_door"] {
+        covers(
+            &format!("{class} friction"),
+            &values(class, "mechanism.friction"),
+            0.0,
+            10.0,
+        );
+        covers(
+            &format!("{class} damping"),
+            &values(class, "mechanism.damping"),
+            0.0,
+            5.0,
+        );
+        covers(&format!("{class} opening"), &values(class, "stop.opening"), 0.15, 0.35);
+    }
+    for class in ["door", "latched_door"] {
+        covers(
+            &format!("{class} friction"),
+            &values(class, "mechanism.friction"),
+            0.0,
+            3.0,
+        );
+        covers(
+            &format!("{class} opening"),
+            &values(class, "stop.opening"),
+            50f64.to_radians(),
+            90f64.to_radians(),
+        );
+    }
+    covers(
+        "latch release",
+        &values("latched_door", "mechanism.latch.release"),
+        1.0,
+        8.0,
+    );
+    assert!(by_class["door"].iter().all(|s| s["mechanism"].get("latch").is_none()));
+    // Return springs: some drawers have one, in its range, and some have none.
+    let springs = values("drawer", "mechanism.spring");
+    let sprung: Vec<f64> = springs.iter().copied().filter(|k| *k > 0.0).collect();
+    assert!(
+        sprung.len() >= 5 && sprung.len() <= 30,
+        "{} of 50 drawers sprung",
+        sprung.len()
+    );
+    covers("drawer spring", &sprung, 5.0, 40.0);
+    assert!(values("sliding_door", "mechanism.spring").iter().all(|k| *k == 0.0));
+
+    let unit = |s: &toml::Value, key: &str| vector(&s["mechanism"][key]).normalize();
+    // Drawers open in any direction, from 45 deg down to 45 deg up.
+    let tilts: Vec<f64> = by_class["drawer"]
+        .iter()
+        .map(|s| unit(s, "axis").z.asin().to_degrees())
+        .collect();
+    covers("drawer tilt [deg]", &tilts, -45.0, 45.0);
+    // Doors: hinges left, right (vertical axis) and top (horizontal); radius 0.2-0.6 m.
+    let mut horizontal_hinges = 0;
+    for class in ["door", "latched_door"] {
+        let mut radii = Vec::new();
+        for scene in &by_class[class] {
+            let axis = unit(scene, "axis");
+            let lever = vector(&scene["mechanism"]["handle"]) - vector(&scene["mechanism"]["hinge"]);
+            radii.push((lever - axis * axis.dot(&lever)).norm());
+            if axis.z.abs() < 1e-6 {
+                horizontal_hinges += 1;
+                assert_eq!(class, "door", "latched doors hinge left or right");
+            } else {
+                assert!(axis.z.abs() > 1.0 - 1e-6, "{class}: hinge axis {axis:?}");
+            }
+        }
+        covers(&format!("{class} radius"), &radii, 0.2, 0.6);
+    }
+    assert!(
+        (8..=28).contains(&horizontal_hinges),
+        "{horizontal_hinges} of 50 doors hinge at the top"
+    );
+    for text in files(&out).values().filter(|t| t.contains("class door.")) {
+        assert!(
+            ["hinge left", "hinge right", "hinge top"]
+                .iter()
+                .any(|h| text.contains(h))
+        );
+    }
+    // The approach: up to 30 deg off minus the opening direction at the start
+    // (drawers, doors); across a sliding door's guide, so 60 deg or more off it.
+    let mut offs = Vec::new();
+    for (class, scenes) in &by_class {
+        for scene in scenes {
+            let approach = vector(&scene["grasp"]["approach"]).normalize();
+            let tangent = match scene["mechanism"]["kind"].as_str().unwrap() {
+                "prismatic" => unit(scene, "axis"),
+                _ => {
+                    let lever = vector(&scene["mechanism"]["handle"]) - vector(&scene["mechanism"]["hinge"]);
+                    unit(scene, "axis").cross(&lever).normalize()
+                }
+            };
+            let off = (-approach).dot(&tangent).clamp(-1.0, 1.0).acos().to_degrees();
+            if class == "sliding_door" {
+                assert!(off >= 60.0 - 1e-3, "sliding door first guess {off} deg off its guide");
+            } else {
+                offs.push(off);
+            }
+        }
+    }
+    covers("approach off the handle normal [deg]", &offs, 0.0, 30.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn suite_writes_a_row_per_scene_with_its_class_and_a_summary_per_class() {
+    let dir = scratch("suite-rows");
+    let gen_dir = dir.join("gen");
+    generate(&gen_dir, 4, 2, &[]);
+    let out = dir.join("out");
+    let (code, stdout, stderr) = mechlab(&[
+        "suite",
+        s(&gen_dir),
+        "--set",
+        "sim.duration=0.2",
+        "--jobs",
+        "8",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 1, "nothing opens in 0.2 s: {stdout}{stderr}");
+    let (header, rows) = results(&out);
+    assert_eq!(
+        header,
+        [
+            "file",
+            "class",
+            "scene",
+            "strategy",
+            "outcome",
+            "abort_reason",
+            "opening",
+            "time_to_open",
+            "sim_time",
+            "steps",
+            "rms_f_perp_estimated",
+            "rms_f_perp_measured",
+            "peak_force_measured",
+            "run",
+            "stiffness",
+            "kappa",
+            "estimator"
+        ],
+        "(wall_time_s left out)"
+    );
+    let classes: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
+    assert_eq!(classes, ["drawer", "door", "sliding_door", "latched_door"]);
+    for (i, row) in rows.iter().enumerate() {
+        assert!(row[0].ends_with(&format!("{i:04}-{}.toml", row[1])), "{row:?}");
+        assert_eq!(row[2], format!("gen2-{i:04}-{}", row[1]));
+        assert_eq!(row[4], "timeout");
+        assert_eq!(row[8], "0.2");
+        assert_eq!(row[13], i.to_string());
+    }
+    for class in ["drawer", "door", "sliding_door", "latched_door", "all"] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("| {class} ")))
+            .unwrap_or_else(|| panic!("no line for {class} in\n{stdout}"));
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        assert_eq!(cells[2], if class == "all" { "4" } else { "1" }, "{line}");
+        assert_eq!(cells[4], "0.0", "{line}");
+    }
+    assert!(stdout.contains("not opened (4):"), "{stdout}");
+    assert!(stdout.contains("4 scenes, 0 opened"), "{stdout}");
+
+    // Scenes that open: exit 0, time to open in the summary. A file and a folder mix.
+    let opened = dir.join("opened");
+    let drawer = common::scene("drawer_vertical.toml");
+    let (code, stdout, stderr) = mechlab(&[
+        "suite",
+        s(&drawer),
+        s(&gen_dir.join("0000-drawer.toml")),
+        "--set",
+        "stop.opening=0.002",
+        "--out",
+        s(&opened),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let (_, rows) = results(&opened);
+    assert_eq!(
+        rows[0][1], "prismatic",
+        "a scene without a class key is classed by its kind"
+    );
+    assert_eq!(rows[1][1], "drawer");
+    assert!(rows.iter().all(|r| r[4] == "opened"), "{rows:?}");
+    assert!(
+        stdout.contains("| all       |      2 |      2 |    100.0 |"),
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn suite_shards_merged_equal_the_unsharded_suite() {
+    let dir = scratch("suite-shards");
+    let gen_dir = dir.join("gen");
+    generate(&gen_dir, 5, 4, &[]);
+    let suite = |extra: &[&str], out: &PathBuf| {
+        let mut args = vec!["suite", s(&gen_dir), "--set", "sim.duration=0.1", "--out", s(out)];
+        args.extend(extra);
+        let (code, stdout, stderr) = mechlab(&args);
+        assert_eq!(code, 1, "{stdout}{stderr}");
+        stdout
+    };
+    let whole = dir.join("whole");
+    suite(&[], &whole);
+    let shards: Vec<PathBuf> = (0..3).map(|k| dir.join(format!("shard{k}"))).collect();
+    for (k, shard) in shards.iter().enumerate() {
+        let stdout = suite(&["--shard", &format!("{k}/3")], shard);
+        assert!(stdout.contains(&format!("(shard {k}/3 of 5 scenes)")), "{stdout}");
+        assert_eq!(results(shard).1.len(), if k < 2 { 2 } else { 1 });
+    }
+    let merged = dir.join("merged");
+    let (code, stdout, stderr) = mechlab(&[
+        "merge",
+        s(&shards[2]),
+        s(&shards[0]),
+        s(&shards[1]),
+        "--out",
+        s(&merged),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert_eq!(results(&merged), results(&whole));
+    assert!(stdout.contains("| all "), "{stdout}");
+    assert!(stdout.contains("5 scenes, 0 opened"), "{stdout}");
+
+    // Shards of another suite, overlapping or missing ones are refused.
+    let other = dir.join("other");
+    suite(&["--shard", "2/3", "--set", "controller.kappa=5"], &other);
+    let nowhere = dir.join("nowhere");
+    let cases: [(Vec<&Path>, &str); 3] = [
+        (vec![&shards[0], &shards[1], &other], "differ in the --set overrides"),
+        (vec![&shards[0], &shards[1]], "shard 2/3 not given"),
+        (vec![&shards[0], &shards[1], &shards[1], &shards[2]], "overlaps"),
+    ];
+    for (dirs, reason) in cases {
+        let mut args = vec!["merge"];
+        args.extend(dirs.iter().map(|d| s(d)));
+        args.extend(["--out", s(&nowhere)]);
+        let (code, _, stderr) = mechlab(&args);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.starts_with("error: ") && stderr.contains(reason), "{stderr}");
+        assert!(!nowhere.exists());
+    }
+    // An edited scene makes another suite.
+    let first = gen_dir.join("0000-drawer.toml");
+    let text = std::fs::read_to_string(&first).unwrap();
+    std::fs::write(&first, text.replace("duration = 60.0", "duration = 61.0")).unwrap();
+    let edited = dir.join("edited");
+    suite(&["--shard", "2/3"], &edited);
+    let (code, _, stderr) = mechlab(&["merge", s(&shards[0]), s(&shards[1]), s(&edited), "--out", s(&nowhere)]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("differ in the scene list"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn invalid_suite_input_exits_2_and_runs_nothing() {
+    let dir = scratch("suite-invalid");
+    let gen_dir = dir.join("gen");
+    generate(&gen_dir, 3, 7, &[]);
+    let bad = gen_dir.join("0001-door.toml");
+    let text = std::fs::read_to_string(&bad).unwrap();
+    std::fs::write(&bad, text.replacen("mass = ", "mass = -", 1)).unwrap();
+    let out = dir.join("out");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let good = gen_dir.join("0000-drawer.toml");
+    let missing = dir.join("missing");
+    let cases: [(Vec<&str>, String); 7] = [
+        (vec![s(&gen_dir)], format!("error: {}: mechanism.mass: ", bad.display())),
+        (
+            vec![s(&good), "--set", "controller.kappa=-1"],
+            format!("error: {}: controller.kappa: ", good.display()),
+        ),
+        (
+            vec![s(&good), "--set", "nokey"],
+            format!("error: {}: nokey: ", good.display()),
+        ),
+        (vec![s(&missing)], format!("error: {}: file: ", missing.display())),
+        (vec![s(&empty)], format!("error: {}: file: ", empty.display())),
+        (
+            vec![s(&good), s(&good)],
+            format!("error: {}: file: given more than once", good.display()),
+        ),
+        (
+            vec![s(&good), "--shard", "1/2"],
+            format!("error: {}: --shard: ", good.display()),
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["suite"];
+        all.extend(&args);
+        all.extend(["--out", s(&out)]);
+        let (code, stdout, stderr) = mechlab(&all);
+        assert_eq!(code, 2, "{args:?}: {stdout}{stderr}");
+        assert!(stderr.starts_with(&expected), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // An --out that holds something else is refused.
+    let (code, _, stderr) = mechlab(&["suite", s(&good), "--out", s(&gen_dir)]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.starts_with(&format!("error: {}: --out: ", gen_dir.display())),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_opening_path_check_names_where_the_arm_cannot_follow() {
+    // The paper's drawer lifts 0.3 m well inside the workspace.
+    let vertical = setup("drawer_vertical.toml", &[]);
+    let options = PathOptions::default();
+    let reach = follow_opening(&vertical.robot, &vertical.scene.mechanism, &vertical.q0, 0.3, &options).unwrap();
+    assert_eq!(reach.points, 31);
+    assert!(reach.limit_margin > 0.0 && reach.manipulability > 0.0);
+    // The same drawer pushed away from the arm leaves the workspace on the way.
+    let away = setup(
+        "drawer_vertical.toml",
+        &[
+            "mechanism.axis=[1.0, 0.0, 0.0]",
+            "mechanism.range=[0.0, 1.0]",
+            "grasp.approach=[0.0, 0.0, -1.0]",
+        ],
+    );
+    let failure = follow_opening(&away.robot, &away.scene.mechanism, &away.q0, 1.0, &options).unwrap_err();
+    assert!(failure.opening > 0.1 && failure.opening < 1.0, "{failure}");
+    assert!(
+        matches!(
+            failure.problem,
+            PathProblem::OutOfReach { .. } | PathProblem::JointLimit { .. }
+        ),
+        "{failure}"
+    );
+    assert!(
+        failure
+            .to_string()
+            .starts_with(&format!("at opening {:.4}: ", failure.opening))
+    );
+    // A start on a joint's limit margin fails at once.
+    let strict = PathOptions {
+        limit_margin: 10.0,
+        ..options
+    };
+    let failure = follow_opening(&vertical.robot, &vertical.scene.mechanism, &vertical.q0, 0.3, &strict).unwrap_err();
+    assert_eq!(failure.opening, 0.0);
+    assert!(matches!(failure.problem, PathProblem::JointLimit { .. }));
+}
