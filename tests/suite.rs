@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{mechlab, scratch, setup};
+use common::{RESULT_FIELDS, mechlab, results, scratch, setup};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -53,25 +53,6 @@ fn vector(value: &toml::Value) -> Vector3<f64> {
 
 fn number(table: &toml::Value, key: &str) -> f64 {
     key.split('.').fold(table, |t, k| &t[k]).as_float().unwrap()
-}
-
-/// results.csv as header and rows, without the measured `wall_time_s` column.
-fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut reader = csv::Reader::from_path(dir.join("results.csv")).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    let wall = header.iter().position(|h| h == "wall_time_s").unwrap();
-    let rows = reader
-        .records()
-        .map(|r| {
-            let r = r.unwrap();
-            r.iter()
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, c)| c.to_string())
-                .collect()
-        })
-        .collect();
-    (header.into_iter().filter(|h| h != "wall_time_s").collect(), rows)
 }
 
 #[test]
@@ -324,29 +305,8 @@ fn suite_writes_a_row_per_scene_with_its_class_and_a_summary_per_class() {
     ]);
     assert_eq!(code, 1, "nothing opens in 0.2 s: {stdout}{stderr}");
     let (header, rows) = results(&out);
-    assert_eq!(
-        header,
-        [
-            "file",
-            "class",
-            "scene",
-            "strategy",
-            "outcome",
-            "abort_reason",
-            "opening",
-            "time_to_open",
-            "sim_time",
-            "steps",
-            "rms_f_perp_estimated",
-            "rms_f_perp_measured",
-            "peak_force_measured",
-            "run",
-            "stiffness",
-            "kappa",
-            "estimator"
-        ],
-        "(wall_time_s left out)"
-    );
+    assert_eq!(header[..2], ["file", "class"]);
+    assert_eq!(header[2..], RESULT_FIELDS, "(wall_time_s left out)");
     let classes: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(classes, ["drawer", "door", "sliding_door", "latched_door"]);
     for (i, row) in rows.iter().enumerate() {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::mechlab;
+use common::{RESULT_FIELDS, mechlab, results};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -32,29 +32,6 @@ fn short_scene(dir: &Path, seconds: f64) -> PathBuf {
 
 fn s(path: &Path) -> &str {
     path.to_str().unwrap()
-}
-
-/// results.csv as header and rows, without the measured `wall_time_s` column.
-fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut reader = csv::Reader::from_path(dir.join("results.csv")).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    let wall = header
-        .iter()
-        .position(|h| h == "wall_time_s")
-        .expect("a wall_time_s column");
-    let rows = reader
-        .records()
-        .map(|r| {
-            r.unwrap()
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, c)| c.to_string())
-                .collect()
-        })
-        .collect();
-    let header = header.into_iter().filter(|h| h != "wall_time_s").collect();
-    (header, rows)
 }
 
 /// Every file under `dir/series`, by name.
@@ -148,28 +125,14 @@ fn the_product_is_ordered_last_key_fastest_with_over_keys_after_the_file_keys() 
     ]);
     assert_eq!(code, 1, "{stderr}");
     let (header, rows) = results(&out);
-    let expected_header = [
+    let swept = [
         "robot.stiffness",
         "controller.kappa",
         "controller.strategy",
         "robot.initial_q",
-        "scene",
-        "strategy",
-        "outcome",
-        "abort_reason",
-        "opening",
-        "time_to_open",
-        "sim_time",
-        "steps",
-        "rms_f_perp_estimated",
-        "rms_f_perp_measured",
-        "peak_force_measured",
-        "run",
-        "stiffness",
-        "kappa",
-        "estimator",
     ];
-    assert_eq!(header, expected_header, "(wall_time_s left out)");
+    assert_eq!(header[..4], swept);
+    assert_eq!(header[4..], RESULT_FIELDS, "(wall_time_s left out)");
     assert_eq!(rows.len(), 3 * 2 * 2 * 2);
     let mut expected_run = 0;
     for k in ["40.0", "100.0", "200.0"] {

@@ -145,20 +145,9 @@ const REVOLUTE_RANGE_ROOM: f64 = 0.2;
 
 impl Mechanism {
     fn draw(class: &'static str, rng: &mut Rng) -> Mechanism {
-        let mass = rng.uniform(0.2, 5.0);
-        let door = |rng: &mut Rng, hinges: &[Hinge]| {
-            let hinge = hinges[rng.index(hinges.len())];
-            (
-                rng.uniform(0.0, 3.0),
-                rng.uniform(0.0, 1.0),
-                rng.uniform(0.2, 0.6),
-                hinge,
-                rng.uniform(50f64.to_radians(), 90f64.to_radians()),
-            )
-        };
         let base = Mechanism {
             class,
-            mass,
+            mass: rng.uniform(0.2, 5.0),
             friction: 0.0,
             damping: 0.0,
             spring: 0.0,
@@ -168,49 +157,39 @@ impl Mechanism {
             slides_right: false,
             latch: None,
         };
+        let prismatic = |rng: &mut Rng| Mechanism {
+            friction: rng.uniform(0.0, 10.0),
+            damping: rng.uniform(0.0, 5.0),
+            opening: rng.uniform(0.15, 0.35),
+            ..base.clone()
+        };
+        let door = |rng: &mut Rng, hinges: &[Hinge]| Mechanism {
+            friction: rng.uniform(0.0, 3.0),
+            damping: rng.uniform(0.0, 1.0),
+            radius: rng.uniform(0.2, 0.6),
+            hinge: hinges[rng.index(hinges.len())],
+            opening: rng.uniform(50f64.to_radians(), 90f64.to_radians()),
+            ..base.clone()
+        };
         match class {
-            "drawer" => Mechanism {
-                friction: rng.uniform(0.0, 10.0),
-                damping: rng.uniform(0.0, 5.0),
-                spring: if rng.chance(1.0 / 3.0) {
+            "drawer" => {
+                let drawer = prismatic(rng);
+                let spring = if rng.chance(1.0 / 3.0) {
                     rng.uniform(5.0, 40.0)
                 } else {
                     0.0
-                },
-                opening: rng.uniform(0.15, 0.35),
-                ..base
-            },
+                };
+                Mechanism { spring, ..drawer }
+            }
             "sliding_door" => Mechanism {
-                friction: rng.uniform(0.0, 10.0),
-                damping: rng.uniform(0.0, 5.0),
-                opening: rng.uniform(0.15, 0.35),
                 slides_right: rng.chance(0.5),
-                ..base
+                ..prismatic(rng)
             },
-            "door" => {
-                let (friction, damping, radius, hinge, opening) = door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]);
-                Mechanism {
-                    friction,
-                    damping,
-                    radius,
-                    hinge,
-                    opening,
-                    ..base
-                }
-            }
-            _ => {
-                let (friction, damping, radius, hinge, opening) = door(rng, &[Hinge::Left, Hinge::Right]);
-                let latch = Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05)));
-                Mechanism {
-                    friction,
-                    damping,
-                    radius,
-                    hinge,
-                    opening,
-                    latch,
-                    ..base
-                }
-            }
+            "door" => door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]),
+            _ => Mechanism {
+                latch: Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05))),
+                ..door(rng, &[Hinge::Left, Hinge::Right])
+            },
         }
     }
 

@@ -92,6 +92,49 @@ pub fn six_joint_setup(sets: &[&str]) -> Setup<6> {
     }
 }
 
+/// The columns of a study's `results.csv` after its leading keys: the `--json`
+/// fields (`wall_time_s` left out), then the run facts.
+pub const RESULT_FIELDS: [&str; 15] = [
+    "scene",
+    "strategy",
+    "outcome",
+    "abort_reason",
+    "opening",
+    "time_to_open",
+    "sim_time",
+    "steps",
+    "rms_f_perp_estimated",
+    "rms_f_perp_measured",
+    "peak_force_measured",
+    "run",
+    "stiffness",
+    "kappa",
+    "estimator",
+];
+
+/// A study's results.csv as header and rows, without the measured `wall_time_s` column.
+pub fn results(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut reader = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let wall = header
+        .iter()
+        .position(|h| h == "wall_time_s")
+        .expect("a wall_time_s column");
+    let rows = reader
+        .records()
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c.to_string())
+                .collect()
+        })
+        .collect();
+    let header = header.into_iter().filter(|h| h != "wall_time_s").collect();
+    (header, rows)
+}
+
 /// A fresh, empty folder for one test.
 pub fn scratch(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("mechlab-test-{}-{test}", std::process::id()));
