@@ -81,15 +81,13 @@ impl fmt::Display for PathFailure {
 
 /// How well the path was followed.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PathReach<const N: usize> {
+pub struct PathReach {
     /// Points checked, the start included.
     pub points: usize,
     /// Smallest distance of any joint from its limit along the path [rad].
     pub limit_margin: f64,
     /// Smallest manipulability along the path.
     pub manipulability: f64,
-    /// The configuration at the end of the path.
-    pub q_end: JointVector<N>,
 }
 
 /// The pose the mechanism's motion by opening `x` applies to points fixed to its moving part.
@@ -135,7 +133,7 @@ pub fn follow_opening<const N: usize>(
     q0: &JointVector<N>,
     opening: f64,
     options: &PathOptions,
-) -> Result<PathReach<N>, PathFailure> {
+) -> Result<PathReach, PathFailure> {
     let fail = |opening: f64, problem| Err(PathFailure { opening, problem });
     let start = forward_kinematics(robot, q0).tcp;
     let (mut margin, joint) = limit_margin(robot, q0);
@@ -167,7 +165,6 @@ pub fn follow_opening<const N: usize>(
         points: intervals + 1,
         limit_margin: margin,
         manipulability: lowest,
-        q_end: q,
     })
 }
 

@@ -467,7 +467,7 @@ fn start_configuration<const N: usize>(
     };
     let (lower, upper, mid) = (robot.lower_limits(), robot.upper_limits(), robot.mid_range());
     let azimuth = target.position.y.atan2(target.position.x);
-    let mut best: Option<(PathReach<N>, JointVector<N>)> = None;
+    let mut best: Option<(PathReach, JointVector<N>)> = None;
     for _ in 0..SEEDS_PER_PLACEMENT {
         let mut seed = JointVector::<N>::from_fn(|i, _| {
             let half = if robot.is_limited(i) {
@@ -521,15 +521,16 @@ fn parse_kinds(out: &Path, kinds: Option<&str>) -> Result<Vec<&'static str>, Inp
 pub fn generate_command(args: &GenerateArgs) -> i32 {
     match generate(args) {
         Ok(manifest) => {
-            let mut counts = String::new();
-            for kind in &manifest.kinds {
-                let n = manifest
-                    .files
-                    .iter()
-                    .filter(|f| f.ends_with(&format!("-{kind}.toml")))
-                    .count();
-                let _ = write!(counts, "{}{n} {kind}", if counts.is_empty() { "" } else { ", " });
-            }
+            let counts: Vec<String> = manifest
+                .kinds
+                .iter()
+                .enumerate()
+                .map(|(k, kind)| {
+                    let n = (0..manifest.count).filter(|i| i % manifest.kinds.len() == k).count();
+                    format!("{n} {kind}")
+                })
+                .collect();
+            let counts = counts.join(", ");
             let most = manifest.placements.iter().max().copied().unwrap_or(0);
             let mean = manifest.placements.iter().sum::<usize>() as f64 / manifest.count as f64;
             emit(&format!(

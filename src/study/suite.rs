@@ -214,14 +214,12 @@ pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
 /// Prints the summary of a suite directory: a line per class and overall, then
 /// every scene that did not open with its reason.
 pub fn print_suite(dir: &SuiteDir) {
-    let class = dir
-        .results
-        .column("class")
-        .expect("a suite's results have a class column");
-    let file = dir
-        .results
-        .column("file")
-        .expect("a suite's results have a file column");
+    let column = |name: &str| {
+        dir.results
+            .column(name)
+            .unwrap_or_else(|| panic!("a suite's results have a {name} column"))
+    };
+    let (file, class, outcome) = (column("file"), column("class"), column("outcome"));
     let mut by_class: BTreeMap<&str, Vec<&RunRecord>> = BTreeMap::new();
     for (row, record) in dir.results.rows.iter().zip(&dir.records) {
         by_class.entry(&row[class]).or_default().push(record);
@@ -249,12 +247,11 @@ pub fn print_suite(dir: &SuiteDir) {
         .zip(&dir.records)
         .filter(|(_, r)| r.outcome != Outcome::Opened)
         .map(|(row, r)| {
-            let outcome = serde_json::to_value(r.outcome).expect("an outcome serialises");
             format!(
                 "- {} ({}): {} at opening {:.4} after {:.2} s{}",
                 &row[file],
                 &row[class],
-                outcome.as_str().unwrap_or_default(),
+                &row[outcome],
                 r.opening,
                 r.sim_time,
                 r.abort_reason
