@@ -74,6 +74,19 @@ fn generate_is_deterministic_for_a_seed_and_different_for_another() {
     for (name, text) in files(&prefix) {
         assert_eq!(text, fa[&name], "{name}");
     }
+    // --kind draws the classes given, in turn.
+    let kinds = dir.join("kinds");
+    generate(&kinds, 4, 5, &["--kind", "sliding_door,drawer"]);
+    let names: Vec<String> = files(&kinds).into_keys().collect();
+    assert_eq!(
+        names,
+        [
+            "0000-sliding_door.toml",
+            "0001-drawer.toml",
+            "0002-sliding_door.toml",
+            "0003-drawer.toml"
+        ]
+    );
     // An earlier generate output is replaced in full; anything else is refused.
     generate(&a, 2, 5, &[]);
     assert_eq!(files(&a).len(), 2);
@@ -133,6 +146,17 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
         assert_eq!(estimator.len(), 2, "{name}: only kind and direction");
         let approach = vector(&scene["grasp"]["approach"]);
         assert!((vector(&estimator["direction"]) + approach).norm() < 1e-6, "{name}");
+        // The arm can follow the whole opening from the start pose `check` finds.
+        let setup = common::seven(mechlab::commands::prepare(&out.join(name), &[]).unwrap());
+        let opening = setup.scene.stop.opening;
+        let reach = follow_opening(
+            &setup.robot,
+            &setup.scene.mechanism,
+            &setup.q0,
+            opening,
+            &PathOptions::default(),
+        );
+        assert!(reach.is_ok(), "{name}: {}", reach.unwrap_err());
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
