@@ -285,6 +285,13 @@ fn a_billion_jobs_are_clamped_to_the_runs() {
     );
     assert_eq!(code, 1, "{stderr}");
     assert!(out.join("results.csv").is_file());
+    let out = dir.join("suite");
+    let (code, _, stderr) = mechlab_within(
+        &["suite", s(&scene_path), "--jobs", "1000000000", "--out", s(&out)],
+        QUICK,
+    );
+    assert_eq!(code, 1, "{stderr}");
+    assert!(out.join("results.csv").is_file());
 }
 
 /// Stale staging left by killed processes (`.<name>.partial-<pid>`) in `dir`.
@@ -368,7 +375,8 @@ fn a_signal_stops_a_sweep_while_it_validates() {
     assert!(!out.exists() && staging_entries(&dir).is_empty());
 }
 
-/// Defect 10: the default sweep directory is named from a sanitised scene name.
+/// Defect 10: the default sweep (suite) directory is named from a sanitised scene
+/// (first input's) name.
 #[test]
 fn a_scene_name_cannot_lead_a_sweep_out_of_the_working_directory() {
     let dir = scratch("escape");
@@ -390,6 +398,19 @@ fn a_scene_name_cannot_lead_a_sweep_out_of_the_working_directory() {
         .collect();
     assert_eq!(made, ["sweep-.._.._escaped"]);
     assert!(!dir.join("sweep-escaped").exists() && !dir.join("escaped").exists());
+
+    let odd = dir.join("odd name|x.toml");
+    std::fs::copy(&scene_path, &odd).unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["suite", s(&odd)])
+        .current_dir(&work)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = wait_within(child, QUICK, "a suite of a file named `odd name|x`");
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(work.join("suite-odd_name_x").join("suite.json").is_file());
 }
 
 /// A two-run sweep of the tiny scene in `dir/name`.

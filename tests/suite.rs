@@ -413,10 +413,52 @@ fn suite_shards_merged_equal_the_unsharded_suite() {
     assert!(stdout.contains("| all "), "{stdout}");
     assert!(stdout.contains("5 scenes, 0 opened"), "{stdout}");
 
+    // A shard's edited row, a row with another scene's class, and an --out that
+    // is an input shard are refused. Shard 1/3 holds runs 1 (a door) and 4.
+    let nowhere = dir.join("nowhere");
+    let results_csv = std::fs::read_to_string(shards[1].join("results.csv")).unwrap();
+    let edits = [
+        (
+            results_csv.replacen(",timeout,", ",opened,", 1),
+            "results.csv: the row of run 1 does not match its checksum in suite.json",
+        ),
+        (
+            results_csv.replacen(",door,", ",drawer,", 1),
+            "results.csv: run 1 has class = drawer, but run 1 of the suite has door",
+        ),
+    ];
+    for (text, reason) in edits {
+        assert_ne!(text, results_csv);
+        let edited = dir.join("edited-row");
+        std::fs::create_dir_all(&edited).unwrap();
+        std::fs::copy(shards[1].join("suite.json"), edited.join("suite.json")).unwrap();
+        std::fs::write(edited.join("results.csv"), text).unwrap();
+        let (code, _, stderr) = mechlab(&["merge", s(&shards[0]), s(&edited), s(&shards[2]), "--out", s(&nowhere)]);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(
+            stderr.starts_with(&format!("error: {}: {reason}", edited.display())),
+            "{stderr}"
+        );
+        assert!(!nowhere.exists());
+    }
+    let (code, _, stderr) = mechlab(&[
+        "merge",
+        s(&shards[0]),
+        s(&shards[1]),
+        s(&shards[2]),
+        "--out",
+        s(&shards[0]),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {}: --out: is the input shard", shards[0].display())),
+        "{stderr}"
+    );
+    assert_eq!(results(&shards[0]).1.len(), 2);
+
     // Shards of another suite, overlapping or missing ones are refused.
     let other = dir.join("other");
     suite(&["--shard", "2/3", "--set", "controller.kappa=5"], &other);
-    let nowhere = dir.join("nowhere");
     let cases: [(Vec<&Path>, &str); 3] = [
         (vec![&shards[0], &shards[1], &other], "differ in the --set overrides"),
         (vec![&shards[0], &shards[1]], "shard 2/3 not given"),
