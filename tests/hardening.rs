@@ -383,15 +383,18 @@ fn a_scene_name_cannot_lead_a_sweep_out_of_the_working_directory() {
     let work = dir.join("a/b");
     std::fs::create_dir_all(&work).unwrap();
     let scene_path = tiny_scene(&dir, "../../escaped");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
-        .args(["sweep", s(&scene_path), "--over", "controller.kappa=5"])
-        .current_dir(&work)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let out = wait_within(child, QUICK, "a sweep of a scene named ../../escaped");
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let exit_in_work = |args: &[&str]| {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
+            .args(args)
+            .current_dir(&work)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let out = wait_within(child, QUICK, &format!("mechlab {args:?}"));
+        assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    exit_in_work(&["sweep", s(&scene_path), "--over", "controller.kappa=5"]);
     let made: Vec<String> = std::fs::read_dir(&work)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -401,15 +404,7 @@ fn a_scene_name_cannot_lead_a_sweep_out_of_the_working_directory() {
 
     let odd = dir.join("odd name|x.toml");
     std::fs::copy(&scene_path, &odd).unwrap();
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
-        .args(["suite", s(&odd)])
-        .current_dir(&work)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let out = wait_within(child, QUICK, "a suite of a file named `odd name|x`");
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    exit_in_work(&["suite", s(&odd)]);
     assert!(work.join("suite-odd_name_x").join("suite.json").is_file());
 }
 
