@@ -375,6 +375,32 @@ fn a_signal_stops_a_sweep_while_it_validates() {
     assert!(!out.exists() && staging_entries(&dir).is_empty());
 }
 
+/// Defect 1 for suites: a signal while a suite validates its scenes stops it
+/// there (20000 scenes here, about 8 s of validation on two cores).
+#[test]
+fn a_signal_stops_a_suite_while_it_validates() {
+    let dir = scratch("suite-validating");
+    let text = std::fs::read_to_string(tiny_scene(&dir, "validating")).unwrap();
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    for i in 0..20_000 {
+        std::fs::write(scenes.join(format!("{i:05}.toml")), &text).unwrap();
+    }
+    let out = dir.join("suite");
+    let child = spawn(&["suite", s(&scenes), "--shard", "0/20000", "--out", s(&out)]);
+    std::thread::sleep(Duration::from_millis(500));
+    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
+    let signalled = std::time::Instant::now();
+    let output = wait_within(child, QUICK, "a suite interrupted while validating");
+    let stopped = signalled.elapsed();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted while validating the scenes"), "{stderr}");
+    assert!(stopped < Duration::from_secs(5), "stopped {stopped:?} after the signal");
+    assert!(!out.exists() && staging_entries(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Defect 10: the default sweep (suite) directory is named from a sanitised scene
 /// (first input's) name.
 #[test]
@@ -870,6 +896,11 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
             s(&rrd),
             "--set",
             "sim.duration=3000",
+            // At dt 1e-4 the door opens after about 12 s of wall time (1.2 s at the
+            // default dt, within the delays below on an idle machine): every
+            // signal lands mid-run.
+            "--set",
+            "sim.dt=0.0001",
         ]);
         let delay = Duration::from_millis(100 + (1400.0 * random.uniform()) as u64);
         std::thread::sleep(delay);

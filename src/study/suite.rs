@@ -2,7 +2,7 @@
 //! validated first, then run in parallel into a suite directory, with a summary
 //! per class of mechanism.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
@@ -188,10 +188,9 @@ fn scene_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
             return Err(InputError::new(input, "file", "no such scene file or folder"));
         }
     }
-    for (i, file) in files.iter().enumerate() {
-        if files[..i].contains(file) {
-            return Err(InputError::new(file, "file", "given more than once"));
-        }
+    let mut seen = BTreeSet::new();
+    if let Some(file) = files.iter().find(|file| !seen.insert(*file)) {
+        return Err(InputError::new(file, "file", "given more than once"));
     }
     Ok(files)
 }
