@@ -7,6 +7,7 @@ pub mod control;
 pub mod error;
 pub mod files;
 pub mod interrupt;
+pub mod reach;
 pub mod record;
 pub mod robot;
 pub mod run;

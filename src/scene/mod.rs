@@ -48,6 +48,8 @@ pub struct Scene {
     pub path: PathBuf,
     pub name: String,
     pub description: Option<String>,
+    /// `class`: what kind of mechanism this is (`mechlab suite` groups by it), if the file says.
+    pub class: Option<String>,
     pub sim: SimSettings,
     pub robot: RobotSettings,
     pub mechanism: Mechanism,
@@ -360,6 +362,7 @@ impl Scene {
         const TOP: &[&str] = &[
             "name",
             "description",
+            "class",
             "sim",
             "robot",
             "mechanism",
@@ -374,6 +377,10 @@ impl Scene {
             return Err(root.error("name", "must not be empty"));
         }
         let description = root.string("description")?;
+        let class = root.string("class")?;
+        if class.as_ref().is_some_and(|c| c.trim().is_empty()) {
+            return Err(root.error("class", "must not be empty"));
+        }
         let empty = Table::new();
         let sub = |key: &str, allowed: &[&str]| -> Result<Section, InputError> {
             Ok(root
@@ -485,6 +492,7 @@ impl Scene {
             path: path.to_path_buf(),
             name,
             description,
+            class,
             sim,
             robot,
             mechanism,

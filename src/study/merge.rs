@@ -1,15 +1,18 @@
-//! `mechlab merge`: joins the shards of a sweep into one directory, as if the
-//! sweep had run on one machine.
+//! `mechlab merge`: joins the shards of a sweep or of a suite into one
+//! directory, as if the study had run on one machine.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use crate::commands::{EXIT_OPENED, report_input_error, report_output_error};
+use crate::commands::EXIT_OPENED;
 use crate::error::InputError;
 use crate::files::same_file;
+use crate::study::batch::StudyError;
 use crate::study::plan::Shard;
 use crate::study::store::{
-    MANIFEST, Manifest, Results, SERIES, StagedDir, SweepDir, default_dir_name, run_list, series_path,
+    Manifest, Results, SERIES, SUITE_MANIFEST, StagedDir, StudyDir, StudyManifest, SuiteDir, SuiteManifest, SweepDir,
+    run_list, series_path,
 };
+use crate::study::suite::print_suite;
 use crate::study::sweep::print_runs;
 
 /// Options of `mechlab merge`.
@@ -20,44 +23,36 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Why a merge did not happen: bad shards (exit 2) or an output that could not be written (3).
-enum MergeError {
-    Input(InputError),
-    Output(InputError),
-}
-
-impl From<InputError> for MergeError {
-    fn from(error: InputError) -> Self {
-        MergeError::Input(error)
-    }
-}
-
-/// `mechlab merge`: returns the exit code.
+/// `mechlab merge`: returns the exit code. The first directory says whether the
+/// shards are a suite's (`suite.json`) or a sweep's.
 pub fn merge_command(args: &MergeArgs) -> i32 {
-    match merge(args) {
-        Ok(dir) => {
-            print_runs(&dir);
-            EXIT_OPENED
-        }
-        Err(MergeError::Input(e)) => report_input_error(&e),
-        Err(MergeError::Output(e)) => report_output_error(&e),
+    let suite = args.dirs.first().is_some_and(|d| d.join(SUITE_MANIFEST).is_file());
+    let merged = if suite {
+        merge::<SuiteManifest>(args).map(|dir: SuiteDir| print_suite(&dir))
+    } else {
+        merge::<Manifest>(args).map(|dir: SweepDir| print_runs(&dir))
+    };
+    match merged {
+        Ok(()) => EXIT_OPENED,
+        Err(e) => e.report(),
     }
 }
 
-fn merge(args: &MergeArgs) -> Result<SweepDir, MergeError> {
+fn merge<M: StudyManifest>(args: &MergeArgs) -> Result<StudyDir<M>, StudyError> {
     let shards = args
         .dirs
         .iter()
-        .map(|dir| SweepDir::open(dir))
+        .map(|dir| StudyDir::<M>::open(dir))
         .collect::<Result<Vec<_>, _>>()?;
     let first = shards.first().expect("clap requires a directory");
     for shard in &shards[1..] {
         if let Some(difference) = first.manifest.difference(&shard.manifest) {
             return Err(InputError::new(
                 &shard.path,
-                MANIFEST,
+                M::FILE,
                 format!(
-                    "is not a shard of the same sweep as {}: they differ in {difference}",
+                    "is not a shard of the same {} as {}: they differ in {difference}",
+                    M::COMMAND,
                     first.path.display()
                 ),
             )
@@ -65,10 +60,7 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, MergeError> {
         }
     }
     check_coverage(&shards)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(default_dir_name(&first.manifest.scene_name)));
+    let out = args.out.clone().unwrap_or_else(|| first.manifest.default_merge_out());
     if let Some(shard) = shards.iter().find(|shard| same_file(&out, &shard.path)) {
         return Err(InputError::new(
             &out,
@@ -80,24 +72,17 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, MergeError> {
         )
         .into());
     }
-    let staged = StagedDir::create(&out, "--out")?;
-    let cannot_write =
-        |e: std::io::Error| MergeError::Output(InputError::new(&out, "--out", format!("cannot write: {e}")));
-    std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
+    let staged = StagedDir::create(&out, "--out", M::FILE)?;
+    let cannot_write = |e: std::io::Error| StudyError::cannot_write(&out, &e);
+    if M::HAS_SERIES {
+        std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
+    }
     let mut rows = Vec::new();
     for shard in &shards {
         for (record, row) in shard.records.iter().zip(&shard.results.rows) {
-            std::fs::copy(
-                series_path(&shard.path, record.run),
-                series_path(staged.path(), record.run),
-            )
-            .map_err(|e| {
-                InputError::new(
-                    &shard.path,
-                    format!("{SERIES}/{}.csv", record.run),
-                    format!("cannot copy: {e}"),
-                )
-            })?;
+            if M::HAS_SERIES {
+                copy_series(&shard.path, staged.path(), record.run)?;
+            }
             rows.push((record.run, row.clone()));
         }
     }
@@ -106,36 +91,38 @@ fn merge(args: &MergeArgs) -> Result<SweepDir, MergeError> {
         rows: rows.into_iter().map(|(_, row)| row).collect(),
         ..first.results.clone()
     };
-    let mut digests: Vec<_> = shards.iter().flat_map(|s| s.manifest.digests.clone()).collect();
+    let mut digests: Vec<_> = shards.iter().flat_map(|s| s.manifest.digests().to_vec()).collect();
     digests.sort_by_key(|d| d.run);
-    let manifest = Manifest {
-        shard: Shard::WHOLE,
-        digests,
-        ..first.manifest.clone()
-    };
     results
         .write(staged.path())
-        .and_then(|()| manifest.write(staged.path()))
+        .and_then(|()| first.manifest.with_part(Shard::WHOLE, digests).write(staged.path()))
         .and_then(|()| staged.commit())
         .map_err(cannot_write)?;
-    Ok(SweepDir::open(&out)?)
+    Ok(StudyDir::open(&out)?)
 }
 
-/// Every run of the product in exactly one shard.
-fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
-    let total = shards[0].manifest.total_runs;
-    let mut holder: Vec<Option<&SweepDir>> = vec![None; total];
+/// Copies run `run`'s series from a shard into the merged directory.
+fn copy_series(shard: &Path, merged: &Path, run: usize) -> Result<(), InputError> {
+    std::fs::copy(series_path(shard, run), series_path(merged, run))
+        .map(drop)
+        .map_err(|e| InputError::new(shard, format!("{SERIES}/{run}.csv"), format!("cannot copy: {e}")))
+}
+
+/// Every run of the study in exactly one shard.
+fn check_coverage<M: StudyManifest>(shards: &[StudyDir<M>]) -> Result<(), InputError> {
+    let total = shards[0].manifest.total_runs();
+    let mut holder: Vec<Option<&StudyDir<M>>> = vec![None; total];
     for shard in shards {
         for run in shard.manifest.runs() {
             if let Some(other) = holder[run] {
                 return Err(InputError::new(
                     &shard.path,
-                    MANIFEST,
+                    M::FILE,
                     format!(
                         "shard {} overlaps {} (shard {}): both hold run {run}",
-                        shard.manifest.shard,
+                        shard.manifest.shard(),
                         other.path.display(),
-                        other.manifest.shard
+                        other.manifest.shard()
                     ),
                 ));
             }
@@ -146,10 +133,10 @@ fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
     if missing.is_empty() {
         return Ok(());
     }
-    let count = shards[0].manifest.shard.count;
-    let hint = if shards.iter().all(|s| s.manifest.shard.count == count) {
+    let count = shards[0].manifest.shard().count;
+    let hint = if shards.iter().all(|s| s.manifest.shard().count == count) {
         let absent: Vec<String> = (0..count)
-            .filter(|index| shards.iter().all(|s| s.manifest.shard.index != *index))
+            .filter(|index| shards.iter().all(|s| s.manifest.shard().index != *index))
             .map(|index| Shard { index, count }.to_string())
             .collect();
         format!(": shard {} not given", absent.join(", "))
@@ -160,8 +147,9 @@ fn check_coverage(shards: &[SweepDir]) -> Result<(), InputError> {
         &shards[0].path,
         "shards",
         format!(
-            "runs {} of the {total} in the sweep are missing{hint}",
-            run_list(&missing)
+            "runs {} of the {total} in the {} are missing{hint}",
+            run_list(&missing),
+            M::COMMAND
         ),
     ))
 }

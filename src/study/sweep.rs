@@ -1,23 +1,21 @@
 //! `mechlab sweep`: every run of the product, validated first, then simulated in
 //! parallel into a sweep directory.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
-use toml::{Table as TomlTable, Value};
+use toml::Table as TomlTable;
 
-use crate::commands::{
-    EXIT_NOT_OPENED, EXIT_OPENED, interrupt_flag, interrupted_exit_code, report_input_error, report_output_error,
-};
+use crate::commands::{interrupt_flag, interrupted_exit_code, report_input_error};
 use crate::error::InputError;
 use crate::run::{Outcome, run};
-use crate::scene::{Override, Scene, apply_overrides, estimator_name, parse_toml, read_text};
+use crate::scene::{Override, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
-use crate::study::plan::{Axis, MAX_RUNS, Product, Shard, cell, describe_point};
+use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
+use crate::study::plan::{Axis, MAX_RUNS, Product, cell, describe_point};
 use crate::study::store::{
-    FinishedRun, Manifest, RESULTS, Results, RunFacts, SeriesWriter, StagedDir, SweepDir, default_dir_name, digests,
+    FinishedRun, MANIFEST, Manifest, RESULTS, RunFacts, SeriesWriter, StagedDir, StudyManifest, SweepDir, default_dir,
 };
 use crate::study::table::{Align, Table};
 use crate::with_setup;
@@ -48,25 +46,12 @@ struct Plan {
     runs: Vec<PlannedRun>,
 }
 
-/// More runs at a time than this are not started, whatever `--jobs` says.
-pub const MAX_JOBS: usize = 256;
-
-/// A pool of `threads` worker threads (at least one, at most [`MAX_JOBS`]).
-fn thread_pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.clamp(1, MAX_JOBS))
-        .build()
-        .expect("a thread pool can be started")
-}
-
 /// `mechlab sweep`: returns the exit code.
 pub fn sweep_command(args: &SweepArgs) -> i32 {
     // From here on a signal ends the sweep cleanly instead of killing it.
     let interrupt = interrupt_flag();
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    let jobs = args.jobs.unwrap_or(cores);
     // Validation is all computation: more threads than cores would not help it.
-    let mut plan = match thread_pool(jobs.min(cores)).install(|| plan(args, interrupt)) {
+    let plan = match thread_pool(args.jobs, cores()).install(|| plan(args, interrupt)) {
         Ok(plan) => plan,
         Err(e) => return report_input_error(&e),
     };
@@ -77,52 +62,28 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&plan.manifest.scene_name, plan.manifest.shard));
-    let staged = match StagedDir::create(&out, "--out") {
+        .unwrap_or_else(|| default_dir(Manifest::COMMAND, &plan.manifest.scene_name, plan.manifest.shard));
+    let staged = match StagedDir::create(&out, "--out", MANIFEST) {
         Ok(staged) => staged,
         Err(e) => return report_input_error(&e),
     };
-    let cannot_write =
-        |e: std::io::Error| report_output_error(&InputError::new(&out, "--out", format!("cannot write: {e}")));
-    let pool = thread_pool(jobs.min(plan.runs.len()));
+    let pool = thread_pool(args.jobs, plan.runs.len());
     let finished = match pool.install(|| execute(&plan, staged.path(), interrupt)) {
         Ok(finished) => finished,
-        Err(e) => return cannot_write(e),
+        Err(e) => return StudyError::cannot_write(&out, &e).report(),
     };
     if interrupt.load(Ordering::SeqCst) {
         eprintln!("interrupted: nothing written to {}", out.display());
         return interrupted_exit_code();
     }
-    let results = Results::new(&plan.manifest.product, &finished);
-    let written = results
-        .write(staged.path())
-        .and_then(|()| {
-            plan.manifest.digests = digests(&results, staged.path())?;
-            plan.manifest.write(staged.path())
-        })
-        .and_then(|()| staged.commit());
-    if let Err(e) = written {
-        return cannot_write(e);
+    if let Err(e) = commit_study(staged, &plan.manifest, &finished) {
+        return StudyError::cannot_write(&out, &e).report();
     }
     match SweepDir::open(&out) {
         Ok(dir) => print_runs(&dir),
         Err(e) => return report_input_error(&e),
     }
-    if finished.iter().all(|run| run.summary.outcome == Outcome::Opened) {
-        EXIT_OPENED
-    } else {
-        EXIT_NOT_OPENED
-    }
-}
-
-/// `sweep-<scene name>`, with the shard when it is one, in the working directory.
-fn default_out(scene_name: &str, shard: Shard) -> PathBuf {
-    let name = default_dir_name(scene_name);
-    if shard.is_whole() {
-        PathBuf::from(name)
-    } else {
-        PathBuf::from(format!("{name}-shard-{}-of-{}", shard.index, shard.count))
-    }
+    exit_code(&finished)
 }
 
 /// Reads the scene and the options, and sets up every run of the product (the
@@ -149,20 +110,7 @@ fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan, InputError> {
             format!("the product of the swept values has more than {MAX_RUNS} runs"),
         )
     })?;
-    let shard = match &args.shard {
-        None => Shard::WHOLE,
-        Some(text) => Shard::parse(text).map_err(|reason| InputError::new(path, "--shard", reason))?,
-    };
-    if shard.count > total {
-        return Err(InputError::new(
-            path,
-            "--shard",
-            format!(
-                "{shard}: {} shards for a sweep of {total} runs would leave some empty; use N <= {total}",
-                shard.count
-            ),
-        ));
-    }
+    let shard = parse_shard(path, args.shard.as_deref(), total)?;
     let mut run_table = table;
     run_table.remove("sweep");
     // Every run is validated, also outside this shard: all shards fail alike.
@@ -209,54 +157,15 @@ fn set_up(path: &Path, table: &TomlTable, point: &[Override]) -> Result<AnySetup
 /// Simulates the plan's runs in the current thread pool, writing their series into
 /// `dir`. Returns them in run order; after an interrupt, what finished.
 fn execute(plan: &Plan, dir: &Path, interrupt: &AtomicBool) -> std::io::Result<Vec<FinishedRun>> {
-    let bar = progress_bar(plan.runs.len());
-    let finished: Vec<Option<FinishedRun>> = plan
-        .runs
-        .par_iter()
-        .map(|planned| {
-            if interrupt.load(Ordering::SeqCst) {
-                return Ok(None);
-            }
-            let mut series = SeriesWriter::create(dir, planned.run)?;
-            let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
-            bar.inc(1);
-            Ok(Some(FinishedRun {
-                swept: planned.point.iter().map(|o| cell(&o.value)).collect(),
-                summary,
-                facts: facts(planned),
-            }))
+    run_parallel(&plan.runs, "sweep", interrupt, |planned| {
+        let mut series = SeriesWriter::create(dir, planned.run)?;
+        let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
+        Ok(FinishedRun {
+            leading: planned.point.iter().map(|o| cell(&o.value)).collect(),
+            summary,
+            facts: RunFacts::of(planned.run, planned.setup.scene()),
         })
-        .collect::<std::io::Result<_>>()?;
-    bar.finish_and_clear();
-    Ok(finished.into_iter().flatten().collect())
-}
-
-/// The settings of a run the report groups by.
-fn facts(planned: &PlannedRun) -> RunFacts {
-    let scene = planned.setup.scene();
-    let k = &scene.robot.stiffness;
-    let stiffness = if k.iter().all(|x| *x == k[0]) {
-        k[0].to_string()
-    } else {
-        Value::Array(k.iter().map(|x| Value::Float(*x)).collect()).to_string()
-    };
-    RunFacts {
-        run: planned.run,
-        stiffness,
-        kappa: scene.controller.kappa,
-        estimator: estimator_name(&scene.controller.estimator).to_string(),
-    }
-}
-
-/// Runs done out of `len`, on stderr when it is a terminal.
-fn progress_bar(len: usize) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    indicatif::ProgressBar::new(len as u64).with_style(
-        indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
-            .expect("valid template"),
-    )
+    })
 }
 
 /// Prints the table of a sweep directory's runs and a one-line account.
