@@ -113,8 +113,7 @@ pub fn handle_travel(mechanism: &Mechanism, opening: f64) -> f64 {
 
 /// Manipulability sqrt(det(J J^T)) of the tool Jacobian at `q`.
 pub fn manipulability<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>) -> f64 {
-    let jac = tcp_jacobian(robot, &forward_kinematics(robot, q));
-    (jac * jac.transpose()).determinant().max(0.0).sqrt()
+    crate::robot::start_quality(robot, q).manipulability
 }
 
 /// Smallest distance of a joint of `q` from its limits, and that joint.

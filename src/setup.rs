@@ -9,9 +9,10 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Translation3};
 
 use crate::error::InputError;
+use crate::reach::{PathOptions, follow_opening};
 use crate::robot::{
     AnyRobot, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey, UrdfProblem,
-    choose_start, load_robot, resolve, robot_from_urdf, rotation_from_rpy,
+    load_robot, resolve, robot_from_urdf, rotation_from_rpy, start_candidates,
 };
 use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
 
@@ -183,8 +184,38 @@ impl<const N: usize> Setup<N> {
             z_axis: scene.grasp.approach,
         };
         let criteria = StartCriteria::default();
-        let (q0, _) = choose_start(&robot, &target, seed.as_ref(), &criteria)
+        let candidates = start_candidates(&robot, &target, seed.as_ref(), &criteria)
             .map_err(|failure| start_error(&scene, &robot, seed.is_some(), &criteria, &failure))?;
+        // The best start from which the tool can follow the whole opening.
+        let mut first_failure = None;
+        let mut q0 = None;
+        for (q, _) in &candidates {
+            match follow_opening(&robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
+                Ok(_) => {
+                    q0 = Some(*q);
+                    break;
+                }
+                Err(failure) => {
+                    first_failure.get_or_insert(failure);
+                }
+            }
+        }
+        let Some(q0) = q0 else {
+            let failure = first_failure.expect("at least one start was checked");
+            return Err(InputError::new(
+                &scene.path,
+                "stop.opening",
+                format!(
+                    "the tool cannot follow the opening with the grasp's orientation within the joint limits from \
+                     {}: {failure}",
+                    if seed.is_some() {
+                        "the start robot.initial_q leads to".to_string()
+                    } else {
+                        format!("any of the {} starts that reach the handle", candidates.len())
+                    }
+                ),
+            ));
+        };
         Ok(Setup {
             scene,
             robot: Arc::new(robot),

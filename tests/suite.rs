@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{RESULT_FIELDS, mechlab, results, scratch, setup};
+use common::{RESULT_FIELDS, mechlab, results, scene, scratch, setup};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -552,6 +552,7 @@ fn the_opening_path_check_names_where_the_arm_cannot_follow() {
         &[
             "mechanism.axis=[1.0, 0.0, 0.0]",
             "mechanism.range=[0.0, 1.0]",
+            "stop.opening=0.1",
             "grasp.approach=[0.0, 0.0, -1.0]",
         ],
     );
@@ -577,4 +578,30 @@ fn the_opening_path_check_names_where_the_arm_cannot_follow() {
     let failure = follow_opening(&vertical.robot, &vertical.scene.mechanism, &vertical.q0, 0.3, &strict).unwrap_err();
     assert_eq!(failure.opening, 0.0);
     assert!(matches!(failure.problem, PathProblem::JointLimit { .. }));
+}
+
+#[test]
+fn check_refuses_a_scene_whose_opening_leaves_the_workspace_naming_the_opening() {
+    let path = scene("drawer_vertical.toml");
+    let path = path.to_str().unwrap();
+    let away = [
+        "mechanism.axis=[1.0, 0.0, 0.0]",
+        "mechanism.range=[0.0, 1.0]",
+        "grasp.approach=[0.0, 0.0, -1.0]",
+    ];
+    let mut args = vec!["run", path];
+    for set in &away {
+        args.extend(["--set", set]);
+    }
+    let (code, _, stderr) = mechlab(&args);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {path}: stop.opening: ")),
+        "{stderr}"
+    );
+    assert!(stderr.contains(": at opening 0."), "{stderr}");
+    // Opened less far, the same drawer stays inside it.
+    args.extend(["--set", "stop.opening=0.1", "--set", "sim.duration=0.01"]);
+    let (code, _, stderr) = mechlab(&args);
+    assert_eq!(code, 1, "a 10 ms run times out: {stderr}");
 }

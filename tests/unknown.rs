@@ -14,10 +14,12 @@ const LIMIT_CLEARANCE: f64 = 0.05;
 
 #[test]
 fn a_drawer_pulled_onto_a_joint_limit_ends_blocked_with_the_joint_clear_of_it() {
-    // Pulled 0.5 m towards the base, the elbow (joint 4) folds onto its limit near 0.39 m.
+    // Pulled towards the base, the elbow (joint 4) folds onto its limit near 0.39 m. The
+    // opening path with the start orientation held passes its limit only at 0.43 m, so
+    // `check` accepts 0.42 m; the controller's own path meets the limit earlier.
     let s = setup(
         "drawer.toml",
-        &["mechanism.range=[0, 0.5]", "stop.opening=0.5", "sim.duration=120"],
+        &["mechanism.range=[0, 0.5]", "stop.opening=0.42", "sim.duration=120"],
     );
     let mut run = Run::new(&s);
     let mut closest = f64::INFINITY;

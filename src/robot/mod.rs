@@ -12,5 +12,5 @@ pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_targ
 pub use mesh::{MAX_MESH_BYTES, TriangleMesh, load_mesh, mesh_files};
 pub use model::*;
 pub use package::{PackagePath, Unresolved, resolve};
-pub use start::{StartCriteria, StartFailure, StartQuality, choose_start, start_quality};
+pub use start::{StartCriteria, StartFailure, StartQuality, start_candidates, start_quality};
 pub use urdf::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf, rotation_from_rpy};

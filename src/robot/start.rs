@@ -91,29 +91,25 @@ fn seeds<const N: usize>(model: &RobotModel<N>, count: usize) -> impl Iterator<I
     })
 }
 
-/// The start configuration that puts the tool on `target`: from `seed` if given,
-/// else the best of several starts; refused if it lies on a limit or a singularity.
-pub fn choose_start<const N: usize>(
+/// The start configurations that put the tool on `target`, best first: from `seed`
+/// if given, else from several starts; those on a limit or a singularity are left
+/// out, and if that leaves none, the failure says why.
+pub fn start_candidates<const N: usize>(
     model: &RobotModel<N>,
     target: &ToolTarget,
     seed: Option<&JointVector<N>>,
     criteria: &StartCriteria,
-) -> Result<(JointVector<N>, StartQuality), StartFailure<N>> {
+) -> Result<Vec<(JointVector<N>, StartQuality)>, StartFailure<N>> {
     let options = IkOptions::default();
     let tries: Vec<JointVector<N>> = match seed {
         Some(seed) => vec![*seed],
         None => seeds(model, criteria.seeds).collect(),
     };
     let mut closest: Option<IkFailure<N>> = None;
-    let mut best: Option<(JointVector<N>, StartQuality)> = None;
+    let mut found: Vec<(JointVector<N>, StartQuality)> = Vec::new();
     for start in &tries {
         match solve_tool_target(model, start, target, &options) {
-            Ok(q) => {
-                let quality = start_quality(model, &q);
-                if best.is_none_or(|(_, b)| quality.score() > b.score()) {
-                    best = Some((q, quality));
-                }
-            }
+            Ok(q) => found.push((q, start_quality(model, &q))),
             Err(failure) => {
                 if closest.is_none_or(|c| failure.position_error < c.position_error) {
                     closest = Some(failure);
@@ -121,16 +117,17 @@ pub fn choose_start<const N: usize>(
             }
         }
     }
-    match best {
-        Some((q, quality))
-            if quality.limit_margin >= criteria.min_limit_margin
-                && quality.manipulability >= criteria.min_manipulability =>
-        {
-            Ok((q, quality))
-        }
-        Some((q, quality)) => Err(StartFailure::Poor(q, quality)),
-        None => Err(StartFailure::Unreachable(
+    found.sort_by(|a, b| b.1.score().total_cmp(&a.1.score()));
+    let Some(&(best, best_quality)) = found.first() else {
+        return Err(StartFailure::Unreachable(
             closest.expect("at least one start was tried"),
-        )),
+        ));
+    };
+    found.retain(|(_, quality)| {
+        quality.limit_margin >= criteria.min_limit_margin && quality.manipulability >= criteria.min_manipulability
+    });
+    if found.is_empty() {
+        return Err(StartFailure::Poor(best, best_quality));
     }
+    Ok(found)
 }
