@@ -235,10 +235,13 @@ fn a_fixed_estimate_on_the_cabinet_door_pushes_across_the_turning_tangent() {
     )
     .unwrap();
     let filtered = run(&setup("cabinet_door.toml", &[]), &mut NoObserver, None).unwrap();
-    // The pull along the first tangent grows as the door turns away from it, up to the safety stop.
-    assert!(fixed.peak_force_measured > 60.0, "{fixed:?}");
+    // The pull along the first tangent grows as the door turns away from it.
     assert!(
-        fixed.rms_f_perp_measured > 10.0 * filtered.rms_f_perp_measured,
+        fixed.peak_force_measured > 10.0 * filtered.peak_force_measured,
+        "{fixed:?}\n{filtered:?}"
+    );
+    assert!(
+        fixed.rms_f_perp_measured > 5.0 * filtered.rms_f_perp_measured,
         "{fixed:?}\n{filtered:?}"
     );
 }

@@ -137,7 +137,19 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
             text.contains(&format!("class {class}.")),
             "{name}: the header names the class"
         );
-        assert_eq!(number(&scene, "sim.duration"), 60.0);
+        // 30 s to break free and the handle's travel at 1 cm/s.
+        let mechanism = &scene["mechanism"];
+        let opening = number(&scene, "stop.opening");
+        let travel = match mechanism["kind"].as_str().unwrap() {
+            "prismatic" => opening,
+            _ => {
+                let lever = vector(&mechanism["handle"]) - vector(&mechanism["hinge"]);
+                let axis = vector(&mechanism["axis"]).normalize();
+                opening * (lever - axis * axis.dot(&lever)).norm()
+            }
+        };
+        assert!((number(&scene, "sim.duration") - (30.0 + travel / 0.01)).abs() < 0.2, "{name}");
+        assert!(!scene["robot"].as_table().unwrap().contains_key("initial_q"), "{name}: the start is chosen");
         // The default controller, the velocity filter, and minus the approach as the first guess.
         let controller = scene["controller"].as_table().unwrap();
         assert_eq!(controller.keys().collect::<Vec<_>>(), ["estimator"], "{name}");
@@ -287,7 +299,7 @@ fn the_distribution_covers_every_class_and_its_ranges() {
         );
     }
     // The approach: up to 30 deg off minus the opening direction at the start
-    // (drawers, doors); across a sliding door's guide, so 60 deg or more off it.
+    // (drawers, doors, and sliding doors gripped at their edge).
     let mut offs = Vec::new();
     for (class, scenes) in &by_class {
         for scene in scenes {
@@ -299,12 +311,8 @@ fn the_distribution_covers_every_class_and_its_ranges() {
                     unit(scene, "axis").cross(&lever).normalize()
                 }
             };
-            let off = (-approach).dot(&tangent).clamp(-1.0, 1.0).acos().to_degrees();
-            if class == "sliding_door" {
-                assert!(off >= 60.0 - 1e-3, "sliding door first guess {off} deg off its guide");
-            } else {
-                offs.push(off);
-            }
+            // A sliding door is gripped at its edge: its handle normal is the sliding direction.
+            offs.push((-approach).dot(&tangent).clamp(-1.0, 1.0).acos().to_degrees());
         }
     }
     covers("approach off the handle normal [deg]", &offs, 0.0, 30.0);
@@ -476,7 +484,9 @@ fn suite_shards_merged_equal_the_unsharded_suite() {
     // An edited scene makes another suite.
     let first = gen_dir.join("0000-drawer.toml");
     let text = std::fs::read_to_string(&first).unwrap();
-    std::fs::write(&first, text.replace("duration = 60.0", "duration = 61.0")).unwrap();
+    let edited_text = text.replace("stiffness = 50.0", "stiffness = 51.0");
+    assert_ne!(edited_text, text);
+    std::fs::write(&first, edited_text).unwrap();
     let edited = dir.join("edited");
     suite(&["--shard", "2/3"], &edited);
     let (code, _, stderr) = mechlab(&["merge", s(&shards[0]), s(&shards[1]), s(&edited), "--out", s(&nowhere)]);

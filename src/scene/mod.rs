@@ -840,7 +840,7 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
                 ("comply", OrientationMode::Comply),
             ],
         )?
-        .unwrap_or(OrientationMode::Align);
+        .unwrap_or(OrientationMode::Comply);
     let orientation_gain = s.positive("orientation_gain")?.unwrap_or(1.0);
     let nullspace = s
         .choice(

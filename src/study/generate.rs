@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::commands::{EXIT_OPENED, emit};
 use crate::error::InputError;
-use crate::reach::{PathOptions, PathReach, follow_opening};
-use crate::robot::{AnyRobot, IkOptions, JointVector, RobotModel, ToolTarget, robot_from_urdf, solve_tool_target};
+use crate::reach::{PathOptions, follow_opening};
+use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::AnySetup;
 use crate::study::batch::StudyError;
@@ -27,14 +27,14 @@ use crate::study::store::{StagedDir, write_text};
 pub const GENERATE_MANIFEST: &str = "generate.json";
 /// The classes of mechanism, as the `class` key names them.
 pub const CLASSES: [&str; 4] = ["drawer", "door", "sliding_door", "latched_door"];
-/// `sim.duration` of every generated scene [s].
-pub const DURATION_S: f64 = 60.0;
+/// `sim.duration` of a generated scene: this long to break free [s] ...
+pub const BREAKAWAY_S: f64 = 30.0;
+/// ... plus the handle's travel at this mean speed [m/s].
+pub const MEAN_SPEED: f64 = 0.01;
 /// `robot.stiffness` of every generated scene [N m/rad].
 pub const STIFFNESS: f64 = 50.0;
 /// Placements drawn per scene before `generate` gives up.
 pub const MAX_PLACEMENTS: usize = 2000;
-/// Start configurations tried per placement.
-const SEEDS_PER_PLACEMENT: usize = 6;
 /// Along the whole opening every joint keeps this far from its limits [rad].
 pub const LIMIT_MARGIN: f64 = 0.1;
 /// Along the whole opening the manipulability stays above this.
@@ -272,8 +272,15 @@ fn geometry(m: &Mechanism, p: &Placement) -> Geometry {
     } else {
         (normal, None)
     };
-    let off = right * p.approach_turn.cos() + normal.cross(&right) * p.approach_turn.sin();
-    let approach = Unit::new_normalize(-normal.into_inner() * p.approach_off.cos() + off * p.approach_off.sin());
+    // The handle's normal: out of the front, or for a sliding door gripped at its edge,
+    // the sliding direction. The approach leans off it towards `approach_turn`.
+    let (grip, across) = if m.class == "sliding_door" {
+        (axis.into_inner(), normal.into_inner())
+    } else {
+        (normal.into_inner(), right)
+    };
+    let off = across * p.approach_turn.cos() + grip.cross(&across) * p.approach_turn.sin();
+    let approach = Unit::new_normalize(-grip * p.approach_off.cos() + off * p.approach_off.sin());
     Geometry {
         handle,
         axis,
@@ -297,17 +304,13 @@ fn vector(v: &Vector3<f64>, digits: usize) -> String {
     )
 }
 
-/// The scene file's text; `initial_q` is the start configuration's seed.
-fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry, initial_q: &[f64]) -> String {
+/// The scene file's text. It has no `initial_q`: the workbench chooses the start.
+fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) -> String {
     let mut t = String::new();
-    let q: Vec<String> = initial_q.iter().map(|x| format!("{x:.4}")).collect();
     let _ = writeln!(t, "{header}class = \"{}\"\nname = \"{name}\"", m.class);
-    let _ = writeln!(t, "\n[sim]\nduration = {DURATION_S:.1}");
-    let _ = writeln!(
-        t,
-        "\n[robot]\ninitial_q = [{}]\nstiffness = {STIFFNESS:.1}",
-        q.join(", ")
-    );
+    let travel = if m.revolute() { m.opening * m.radius } else { m.opening };
+    let _ = writeln!(t, "\n[sim]\nduration = {:.1}", BREAKAWAY_S + travel / MEAN_SPEED);
+    let _ = writeln!(t, "\n[robot]\nstiffness = {STIFFNESS:.1}");
     let kind = if m.revolute() { "revolute" } else { "prismatic" };
     let _ = writeln!(t, "\n[mechanism]\nkind = \"{kind}\"\naxis = {}", vector(&g.axis, 6));
     if let Some(hinge) = g.hinge {
@@ -357,8 +360,8 @@ fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &Geometry, a
             m.opening, m.mass, m.friction, m.damping, m.spring
         ),
         "sliding_door" => format!(
-            "slides {:.3} m to the arm's {}, sideways to the handle normal; mass {:.3} kg, friction {:.3} N, \
-             damping {:.3} N s/m",
+            "slides {:.3} m to the arm's {}, gripped at its edge (the handle normal is the sliding direction); \
+             mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m",
             m.opening,
             if m.slides_right { "right" } else { "left" },
             m.mass,
@@ -422,22 +425,14 @@ fn place_scene<const N: usize>(
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        // The scene as the file will say it (rounded), with a provisional seed.
-        let provisional = scene_text(&head, &name, &mechanism, &g, robot.mid_range().as_slice());
-        let Ok(scene) = parse_toml(file, &provisional).and_then(|table| Scene::from_table(file, &table)) else {
-            continue;
-        };
-        let Some(q0) = start_configuration(robot, &scene, &path_options, &mut rng) else {
-            continue;
-        };
-        let text = scene_text(&head, &name, &mechanism, &g, q0.as_slice());
-        // The same validation `check` does, then the path from the start it finds.
+        let text = scene_text(&head, &name, &mechanism, &g);
+        // The same validation `check` does (start pose and opening path included), then
+        // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)
             .and_then(|table| Scene::from_table(file, &table))
             .and_then(AnySetup::new);
         let Ok(setup) = checked else { continue };
-        let q0 = setup.q0();
-        let q0 = JointVector::<N>::from_column_slice(&q0);
+        let q0 = JointVector::<N>::from_column_slice(&setup.q0());
         let scene = setup.scene();
         if follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
             return Some(Placed {
@@ -447,49 +442,6 @@ fn place_scene<const N: usize>(
         }
     }
     None
-}
-
-/// The best of a few start configurations that put the tool on the handle and
-/// follow the whole opening: the one that keeps farthest from the joint limits.
-fn start_configuration<const N: usize>(
-    robot: &RobotModel<N>,
-    scene: &Scene,
-    options: &PathOptions,
-    rng: &mut Rng,
-) -> Option<JointVector<N>> {
-    let target = ToolTarget {
-        position: scene.mechanism.handle,
-        z_axis: scene.grasp.approach,
-    };
-    let ik = IkOptions {
-        max_iterations: 300,
-        limit_margin: LIMIT_MARGIN,
-        ..IkOptions::default()
-    };
-    let (lower, upper, mid) = (robot.lower_limits(), robot.upper_limits(), robot.mid_range());
-    let azimuth = target.position.y.atan2(target.position.x);
-    let mut best: Option<(PathReach, JointVector<N>)> = None;
-    for _ in 0..SEEDS_PER_PLACEMENT {
-        let mut seed = JointVector::<N>::from_fn(|i, _| {
-            let half = if robot.is_limited(i) {
-                0.6 * (upper[i] - lower[i]) / 2.0
-            } else {
-                1.0
-            };
-            mid[i] + rng.uniform(-half, half)
-        });
-        seed[0] = azimuth.clamp(lower[0], upper[0]);
-        let Ok(q0) = solve_tool_target(robot, &seed, &target, &ik) else {
-            continue;
-        };
-        let Ok(reach) = follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, options) else {
-            continue;
-        };
-        if best.as_ref().is_none_or(|(b, _)| reach.limit_margin > b.limit_margin) {
-            best = Some((reach, q0));
-        }
-    }
-    best.map(|(_, q0)| q0)
 }
 
 /// The classes of `--kind`, in the order given.
