@@ -538,14 +538,14 @@ pub fn blocked_reason<const N: usize>(blocked: &Blocked, model: &RobotModel<N>) 
             let j = &model.joints[joint];
             let (which, limit) = if upper { ("upper", j.upper) } else { ("lower", j.lower) };
             format!(
-                "blocked: joint {} ({}) is at its {which} limit ({limit:.3} rad, less the margin) under a pull of \
-                 {pull:.1} N along d; the tool last advanced along d {seconds:.2} s ago",
+                "blocked: joint {} ({}) is at its {which} limit ({limit:.3} rad, less the margin) under a force of \
+                 {pull:.1} N; the tool last advanced along d {seconds:.2} s ago",
                 joint + 1,
                 j.name
             )
         }
         Blocked::NoProgress { pull, seconds } => {
-            format!("blocked: the tool has not advanced along d for {seconds:.2} s while the pull rose to {pull:.1} N")
+            format!("blocked: the tool has not advanced along d for {seconds:.2} s while the force rose to {pull:.1} N")
         }
     }
 }

@@ -148,8 +148,14 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
                 opening * (lever - axis * axis.dot(&lever)).norm()
             }
         };
-        assert!((number(&scene, "sim.duration") - (30.0 + travel / 0.01)).abs() < 0.2, "{name}");
-        assert!(!scene["robot"].as_table().unwrap().contains_key("initial_q"), "{name}: the start is chosen");
+        assert!(
+            (number(&scene, "sim.duration") - (30.0 + travel / 0.01)).abs() < 0.2,
+            "{name}"
+        );
+        assert!(
+            !scene["robot"].as_table().unwrap().contains_key("initial_q"),
+            "{name}: the start is chosen"
+        );
         // The default controller, the velocity filter, and minus the approach as the first guess.
         let controller = scene["controller"].as_table().unwrap();
         assert_eq!(controller.keys().collect::<Vec<_>>(), ["estimator"], "{name}");
@@ -301,7 +307,7 @@ fn the_distribution_covers_every_class_and_its_ranges() {
     // The approach: up to 30 deg off minus the opening direction at the start
     // (drawers, doors, and sliding doors gripped at their edge).
     let mut offs = Vec::new();
-    for (class, scenes) in &by_class {
+    for scenes in by_class.values() {
         for scene in scenes {
             let approach = vector(&scene["grasp"]["approach"]).normalize();
             let tangent = match scene["mechanism"]["kind"].as_str().unwrap() {

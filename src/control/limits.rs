@@ -12,8 +12,9 @@
 //! is measured from whichever of q_v and the measured q is nearer the limit: under
 //! load q lags q_v by the impedance's deflection K^-1 tau, so both must stay clear.
 //!
-//! **Blocked** is when the pull along d keeps rising and the tool does not follow:
-//! since the tool last advanced `travel` along d, the pull has grown by `pull_rise`,
+//! **Blocked** is when the force the robot exerts keeps rising and the tool does not
+//! follow: since the tool last advanced `travel` along d, the magnitude of the
+//! estimated force (the pull along d, as the exploration commands it) has grown by `pull_rise`,
 //! or a joint has been held at its limit for `held_time` (the exploration then
 //! cannot raise the pull in every direction any more). A joint the mechanism's
 //! motion drags on towards its limit through the closed loop (q follows the tool,
@@ -40,6 +41,11 @@ pub struct JointLimitSettings {
 pub struct JointLimitLevel<const N: usize> {
     active: [bool; N],
     rate: JointVector<N>,
+    /// For each held joint: whether it is held at its upper bound, and whether it is
+    /// within twice the margin of that limit (a joint far from it is held only
+    /// because the levels below ask for a rate it may not reach there).
+    upper: [bool; N],
+    near: [bool; N],
 }
 
 /// The first joint whose measured angle lies within half the margin of a limit,
@@ -68,6 +74,8 @@ impl<const N: usize> JointLimitLevel<N> {
         JointLimitLevel {
             active: [false; N],
             rate: JointVector::zeros(),
+            upper: [false; N],
+            near: [false; N],
         }
     }
 
@@ -76,10 +84,10 @@ impl<const N: usize> JointLimitLevel<N> {
         self.active.iter().any(|a| *a)
     }
 
-    /// The first held joint and whether at its upper limit.
+    /// The first joint held near its limit, and whether that is its upper limit.
     pub fn first(&self) -> Option<(usize, bool)> {
-        let i = self.active.iter().position(|a| *a)?;
-        Some((i, self.rate[i] >= 0.0))
+        let i = (0..N).find(|&i| self.active[i] && self.near[i])?;
+        Some((i, self.upper[i]))
     }
 
     /// Â (rows e_i^T of the held joints, zero rows for the others) and the rate.
@@ -107,15 +115,17 @@ impl<const N: usize> JointLimitLevel<N> {
             let joint = &model.joints[i];
             let fastest_up = settings.gain * (joint.upper - settings.margin - q_v[i].max(q[i]));
             let fastest_down = settings.gain * (joint.lower + settings.margin - q_v[i].min(q[i]));
-            let bound = if rate[i] > fastest_up {
-                fastest_up
+            let (bound, upper, distance) = if rate[i] > fastest_up {
+                (fastest_up, true, joint.upper - q_v[i].max(q[i]))
             } else if rate[i] < fastest_down {
-                fastest_down
+                (fastest_down, false, q_v[i].min(q[i]) - joint.lower)
             } else {
                 continue;
             };
             self.active[i] = true;
             self.rate[i] = bound;
+            self.upper[i] = upper;
+            self.near[i] = distance < 2.0 * settings.margin;
             added = true;
         }
         added
@@ -162,7 +172,7 @@ pub enum Blocked {
         pull: f64,
         seconds: f64,
     },
-    /// The tool stopped: no progress for `seconds` while the pull rose to `pull` N.
+    /// The tool stopped: no progress for `seconds` while the force rose to `pull` N.
     NoProgress { pull: f64, seconds: f64 },
 }
 

@@ -71,7 +71,7 @@ pub enum ControlError {
     /// The state or a solve turned non-finite: the run has diverged.
     #[error("{0}")]
     Numerical(#[from] hierarchy::NumericalFailure),
-    /// The pull rose without the tool following: the exploration stops.
+    /// The force rose without the tool following: the exploration stops.
     #[error("blocked: {0:?}")]
     Blocked(limits::Blocked),
 }

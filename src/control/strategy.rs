@@ -309,7 +309,9 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
-        let pull = ctx.force().dot(&d);
+        // The force the robot exerts: the pull along d, or anything else it turns into
+        // (a pull that runs away against d counts as much as one along it).
+        let pull = ctx.force().norm();
         if let Some(blocked) = self
             .progress
             .update(self.t, &ctx.tcp.translation.vector, &d, pull, self.held)
