@@ -48,6 +48,7 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
         ("hierarchical", "align", "joint_centering"),
         ("hierarchical", "caging", "torque_minimization"),
         ("hierarchical", "hold", "none"),
+        ("hierarchical", "comply", "joint_centering"),
         ("conflicting", "align", "none"),
         ("hold", "align", "none"),
     ] {

@@ -120,37 +120,41 @@ pub enum AnyRobot {
     Seven(RobotModel<7>),
 }
 
+/// What a robot model is made of, before its joint count is checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotParts {
+    pub name: String,
+    /// Pose of the base link frame in the world.
+    pub base: Isometry3<f64>,
+    /// The links, base first: one more than the joints.
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub tcp_link: String,
+    /// Pose of the tool point in the last link's frame.
+    pub tcp_offset: Isometry3<f64>,
+}
+
+impl<const N: usize> RobotModel<N> {
+    /// The model of `parts` if it has N joints and N + 1 links.
+    fn from_parts(parts: RobotParts) -> Option<Self> {
+        (parts.links.len() == N + 1).then_some(())?;
+        Some(RobotModel {
+            name: parts.name,
+            base: parts.base,
+            links: parts.links,
+            joints: parts.joints.try_into().ok()?,
+            tcp_link: parts.tcp_link,
+            tcp_offset: parts.tcp_offset,
+        })
+    }
+}
+
 impl AnyRobot {
-    /// The model of `links` (base first) and `joints`; `None` for an unsupported joint count.
-    pub fn new(
-        name: String,
-        base: Isometry3<f64>,
-        links: Vec<Link>,
-        joints: Vec<Joint>,
-        tcp_link: String,
-        tcp_offset: Isometry3<f64>,
-    ) -> Option<AnyRobot> {
-        fn model<const N: usize>(
-            name: String,
-            base: Isometry3<f64>,
-            links: Vec<Link>,
-            joints: Vec<Joint>,
-            tcp_link: String,
-            tcp_offset: Isometry3<f64>,
-        ) -> Option<RobotModel<N>> {
-            (links.len() == N + 1).then_some(())?;
-            Some(RobotModel {
-                name,
-                base,
-                links,
-                joints: joints.try_into().ok()?,
-                tcp_link,
-                tcp_offset,
-            })
-        }
-        match joints.len() {
-            6 => model(name, base, links, joints, tcp_link, tcp_offset).map(AnyRobot::Six),
-            7 => model(name, base, links, joints, tcp_link, tcp_offset).map(AnyRobot::Seven),
+    /// The model of `parts`; `None` for an unsupported joint count.
+    pub fn new(parts: RobotParts) -> Option<AnyRobot> {
+        match parts.joints.len() {
+            6 => RobotModel::from_parts(parts).map(AnyRobot::Six),
+            7 => RobotModel::from_parts(parts).map(AnyRobot::Seven),
             _ => None,
         }
     }

@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::mesh::{TriangleMesh, load_mesh};
-use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, SUPPORTED_JOINT_COUNTS, Shape};
+use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS, Shape};
 use super::package::{PackagePath, resolve};
 
 /// Which scene key a URDF problem belongs to.
@@ -108,14 +108,14 @@ fn build(
     let (mut placement, joints) = place_chain(root, &chain)?;
     place_branches(&tree, &chain, &mut placement)?;
     let bodies = bodies(urdf, &placement, root, &chain, meshes)?;
-    Ok(AnyRobot::new(
-        urdf.name.clone(),
+    Ok(AnyRobot::new(RobotParts {
+        name: urdf.name.clone(),
         base,
-        bodies,
+        links: bodies,
         joints,
-        tcp_link.to_string(),
-        placement.frame_of[tcp_link],
-    )
+        tcp_link: tcp_link.to_string(),
+        tcp_offset: placement.frame_of[tcp_link],
+    })
     .expect("check_chain allows only supported joint counts"))
 }
 
@@ -432,22 +432,9 @@ fn bodies(
         let inertial = link_inertial(link, &frame)?;
         bodies[b].inertial = combine(&bodies[b].inertial, &inertial);
         for visual in &link.visual {
-            let color = visual
-                .material
-                .as_ref()
-                .and_then(|m| material_color(urdf, m))
-                .map(|c| c.map(|v| v as f32));
-            let element = Element {
-                link: &link.name,
-                kind: ElementKind::Visual,
-            };
-            bodies[b].visuals.extend(shapes(
-                element,
-                &visual.geometry,
-                frame * pose(&visual.origin),
-                color,
-                meshes,
-            )?);
+            bodies[b]
+                .visuals
+                .extend(visual_shapes(urdf, &link.name, visual, &frame, meshes)?);
         }
         for collision in &link.collision {
             let element = Element {
@@ -583,6 +570,26 @@ pub(crate) fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material
             .and_then(|m| m.color.as_ref())
             .map(|c| *c.rgba)
     })
+}
+
+/// The shapes of a link's `<visual>`, placed by `frame` and coloured by its material.
+pub(crate) fn visual_shapes(
+    urdf: &urdf_rs::Robot,
+    link: &str,
+    visual: &urdf_rs::Visual,
+    frame: &Isometry3<f64>,
+    meshes: Option<&MeshSource>,
+) -> Result<Vec<Shape>, UrdfProblem> {
+    let color = visual
+        .material
+        .as_ref()
+        .and_then(|m| material_color(urdf, m))
+        .map(|c| c.map(|v| v as f32));
+    let element = Element {
+        link,
+        kind: ElementKind::Visual,
+    };
+    shapes(element, &visual.geometry, frame * pose(&visual.origin), color, meshes)
 }
 
 /// Which element of which link a shape comes from (for messages).

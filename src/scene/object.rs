@@ -17,9 +17,7 @@ use super::reader::Section;
 use super::{Mechanism, MechanismKind, ObjectLink, check_handle_radius, magnitude, range_problem, read_range};
 use crate::error::InputError;
 use crate::robot::PackagePath;
-use crate::robot::urdf::{
-    Element, ElementKind, MeshSource, all_finite, combine, link_inertial, material_color, pose, shapes,
-};
+use crate::robot::urdf::{MeshSource, all_finite, combine, link_inertial, pose, visual_shapes};
 use crate::robot::{Inertial, rotation_from_rpy};
 
 /// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
@@ -406,27 +404,11 @@ fn object_links(
                     if !finite_pose(&visual.origin) {
                         return Err(format!("link '{}': a <visual> <origin> is not finite", link.name));
                     }
-                    let color = visual
-                        .material
-                        .as_ref()
-                        .and_then(|m| material_color(urdf, m))
-                        .map(|c| c.map(|v| v as f32));
-                    let element = Element {
-                        link: &link.name,
-                        kind: ElementKind::Visual,
-                    };
                     let meshes = MeshSource {
                         urdf: path,
                         packages: &PackagePath::from_environment(&[]),
                     };
-                    shapes(
-                        element,
-                        &visual.geometry,
-                        frame * pose(&visual.origin),
-                        color,
-                        Some(&meshes),
-                    )
-                    .map_err(|p| p.reason)
+                    visual_shapes(urdf, &link.name, visual, &frame, Some(&meshes)).map_err(|p| p.reason)
                 })
                 .collect::<Result<Vec<Vec<_>>, String>>()?
                 .into_iter()
