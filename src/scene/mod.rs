@@ -457,7 +457,7 @@ impl Scene {
                     "estimator",
                 ],
             )?,
-            &mechanism,
+            &grasp,
         )?;
         let stop = read_stop(&sub("stop", &["opening", "max_force"])?, &mechanism)?;
 
@@ -827,7 +827,9 @@ fn read_grasp(s: &Section, mechanism: &Mechanism) -> Result<Grasp, InputError> {
     Ok(Grasp { kind, approach })
 }
 
-fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSettings, InputError> {
+/// The `[controller]` table; the first guess of d defaults to minus `grasp.approach`
+/// (pull straight back out of the handle): the controller never reads the true tangent.
+fn read_controller(s: &Section, grasp: &Grasp) -> Result<ControllerSettings, InputError> {
     let strategy = s.choice("strategy", &STRATEGIES)?.unwrap_or(StrategyKind::Hierarchical);
     let kappa = s.positive("kappa")?.unwrap_or(10.0);
     let orientation = s
@@ -864,7 +866,7 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
     let blocked_pull = s.positive("blocked_pull")?.unwrap_or(25.0);
     let e = s.section("estimator", &["kind", "direction", "time_constant", "min_speed"])?;
     let (estimator, direction) = match e {
-        None => (EstimatorKind::Fixed, mechanism.tangent_at(0.0)),
+        None => (EstimatorKind::Fixed, -grasp.approach),
         Some(e) => {
             let velocity = e
                 .choice("kind", &[(FIXED_ESTIMATOR, false), (VELOCITY_FILTER_ESTIMATOR, true)])?
@@ -876,7 +878,7 @@ fn read_controller(s: &Section, mechanism: &Mechanism) -> Result<ControllerSetti
             )?;
             let time_constant = e.positive("time_constant")?.unwrap_or(0.05);
             let min_speed = e.positive("min_speed")?.unwrap_or(0.005);
-            let direction = e.direction("direction")?.unwrap_or_else(|| mechanism.tangent_at(0.0));
+            let direction = e.direction("direction")?.unwrap_or(-grasp.approach);
             let kind = if velocity {
                 EstimatorKind::VelocityFilter {
                     time_constant,
