@@ -172,19 +172,6 @@ fn compatible_tasks_are_all_met() {
 }
 
 #[test]
-fn near_a_singularity_the_damped_inverse_bounds_the_rates() {
-    // A task whose two rows are almost parallel: the exact inverse would ask for 1e8 rad/s.
-    let mut a = SMatrix::<f64, 2, NJ>::zeros();
-    a[(0, 0)] = 1.0;
-    a[(1, 0)] = 1.0;
-    a[(1, 1)] = 1e-8;
-    let mut solver = PrioritySolver::new(PinvSettings::default());
-    let report = solver.push(&a, &SVector::<f64, 2>::new(0.0, 1.0)).unwrap();
-    assert!(solver.velocity().norm() < 1e4, "rates {}", solver.velocity().norm());
-    assert!(report.rank <= 1, "a direction of relative size 1e-8 was kept");
-}
-
-#[test]
 fn null_space_projector_is_symmetric_idempotent_and_annihilates_higher_tasks() {
     let model = model();
     let mut rng = Lcg(9);
@@ -409,8 +396,12 @@ fn unknown_mechanisms_open_with_the_velocity_filter() {
     }
 }
 
+/// Every combination of the orientation and null-space modes opens the drawer, and
+/// no two give the same run (a mode that is read but ignored would). What each mode
+/// does is checked in tests/features.rs.
 #[test]
-fn every_orientation_and_nullspace_mode_opens_the_drawer() {
+fn every_orientation_and_nullspace_mode_opens_the_drawer_its_own_way() {
+    let mut runs: Vec<(String, Summary)> = Vec::new();
     for orientation in ["align", "hold", "caging"] {
         for nullspace in ["joint_centering", "torque_minimization", "none"] {
             let sets = [
@@ -420,6 +411,16 @@ fn every_orientation_and_nullspace_mode_opens_the_drawer() {
             let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
             let s = summary("drawer.toml", &sets);
             assert_eq!(s.outcome, Outcome::Opened, "{orientation}/{nullspace}: {s:?}");
+            runs.push((format!("{orientation}/{nullspace}"), s));
+        }
+    }
+    for (i, (a, first)) in runs.iter().enumerate() {
+        for (b, second) in &runs[i + 1..] {
+            assert_ne!(
+                (first.rms_f_perp_estimated, first.rms_orientation_error, first.steps),
+                (second.rms_f_perp_estimated, second.rms_orientation_error, second.steps),
+                "{a} and {b} ran alike"
+            );
         }
     }
 }

@@ -227,41 +227,61 @@ impl Controller<NJ> for ConstantPull {
     }
 }
 
-/// Largest and final opening under a constant pull of `force` N at the handle.
-fn pull_on_latch(force: f64, release_after: f64, seconds: f64) -> (f64, f64) {
-    let s = setup("microwave.toml", &[]);
+/// The horizontal drawer without friction, held shut by a catch of 10 N over 1 cm.
+fn latched_drawer() -> Setup<NJ> {
+    setup(
+        "drawer.toml",
+        &[
+            "mechanism.friction=0",
+            "mechanism.latch={release = 10.0, engage = 0.01}",
+        ],
+    )
+}
+
+/// Under a constant pull of `force` N along the latched drawer's axis: the largest
+/// and the final opening, and the mean measured grasp force along the axis over
+/// the last 0.5 s before `release_after` (or the end).
+fn pull_on_latch(force: f64, release_after: f64, seconds: f64) -> (f64, f64, f64) {
+    let s = latched_drawer();
     let mut run = Run::with_controller(&s, Box::new(ConstantPull::new(&s, force, release_after)));
-    let mut largest: f64 = 0.0;
-    let mut last = 0.0;
+    let (mut largest, mut last, mut pull, mut samples) = (0.0f64, 0.0, 0.0, 0.0);
+    let window_end = release_after.min(seconds);
     for _ in 0..(seconds / s.scene.sim.dt) as usize {
         let (sample, _) = run.advance();
         largest = largest.max(sample.mech_pos);
         last = sample.mech_pos;
+        if sample.t > window_end - 0.5 && sample.t <= window_end {
+            pull += sample.f_meas.dot(&sample.tangent);
+            samples += 1.0;
+        }
     }
-    (largest, last)
+    (largest, last, pull / samples)
 }
 
+/// The catch is a spring up to its release force R at `engage`: held by a pull f
+/// below R the drawer stands at f / R of the catch's travel (within 5 %), and a pull
+/// 5 % above R breaks it free; let go, the catch takes the drawer back.
 #[test]
-fn latch_holds_below_release_and_lets_go_above_it() {
-    let s = setup("microwave.toml", &[]);
-    let latch = s.scene.mechanism.latch.expect("the microwave has a latch");
-    let release_force = latch.release / s.scene.mechanism.handle_radius();
-
-    let (held, _) = pull_on_latch(0.6 * release_force, f64::INFINITY, 3.0);
+fn latch_holds_in_proportion_to_its_release_force_and_lets_go_above_it() {
+    let latch = latched_drawer().scene.mechanism.latch.expect("a latch");
+    for share in [0.5, 0.95] {
+        let (held, _, pull) = pull_on_latch(share * latch.release, f64::INFINITY, 3.0);
+        println!("pull {share} of release: held at {held} m under {pull} N");
+        let expected = latch.engage * pull / latch.release;
+        assert!(
+            (held - expected).abs() < 0.05 * expected,
+            "under {pull} N the drawer stands at {held} m, the catch gives {expected} m"
+        );
+    }
+    let (opened, closed, pull) = pull_on_latch(1.05 * latch.release, 3.0, 6.0);
+    println!("pull 1.05 of release: reached {opened} m under {pull} N");
     assert!(
-        held > 0.0 && held < latch.engage,
-        "held at {held} rad, catch ends at {}",
-        latch.engage
-    );
-
-    let (opened, closed) = pull_on_latch(1.6 * release_force, 5.0, 10.0);
-    assert!(
-        opened > 2.0 * latch.engage,
-        "a pull above release only reached {opened} rad"
+        opened > 3.0 * latch.engage,
+        "a pull above release only reached {opened} m"
     );
     assert!(
         closed < latch.engage,
-        "the catch did not take the door back: {closed} rad"
+        "the catch did not take the drawer back: {closed} m"
     );
 }
 

@@ -5,8 +5,8 @@
 mod common;
 
 use common::{
-    Lcg, decode_file, event_texts, mechlab_within, recording_chunks, root, scalar_series, scene, scratch, setup, spawn,
-    wait_within,
+    Lcg, RunBounds, assert_consistent_summary, catches_sigint, decode_file, event_texts, mechlab_within,
+    recording_chunks, root, scalar_series, scene, scratch, setup, spawn, staged_size, wait_until, wait_within,
 };
 
 use std::path::{Path, PathBuf};
@@ -307,14 +307,16 @@ fn staging_entries(dir: &Path) -> Vec<String> {
 #[test]
 fn signals_end_a_sweep_cleanly_without_a_partial_directory() {
     let dir = scratch("sweep-signal");
+    // At dt 1e-4 each run needs over 200,000 steps to open: the runs are long by construction.
     let long = std::fs::read_to_string(scene("drawer_vertical.toml"))
         .unwrap()
-        .replace("duration = 40.0", "duration = 3000.0");
+        .replace("duration = 40.0", "duration = 3000.0")
+        .replace("dt = 0.001", "dt = 0.0001");
     let scene_path = dir.join("long.toml");
     std::fs::write(&scene_path, long).unwrap();
     for (signal, expected) in [(Signal::SIGTERM, 143), (Signal::SIGINT, 130)] {
         let out = dir.join("sweep");
-        let child = spawn(&[
+        let mut child = spawn(&[
             "sweep",
             s(&scene_path),
             "--over",
@@ -324,7 +326,9 @@ fn signals_end_a_sweep_cleanly_without_a_partial_directory() {
             "--out",
             s(&out),
         ]);
-        std::thread::sleep(Duration::from_millis(1500));
+        // Ready once the runs have started: validation is over and the staging directory is there.
+        let staged = dir.join(format!(".sweep.partial-{}", child.id()));
+        wait_until(&mut child, "the sweep's staging directory", || staged.is_dir());
         kill(Pid::from_raw(child.id() as i32), signal).unwrap();
         let output = wait_within(child, QUICK, "an interrupted sweep");
         let stderr = String::from_utf8_lossy(&output.stderr);
@@ -359,8 +363,10 @@ fn a_signal_stops_a_sweep_while_it_validates() {
     text.push_str(&sweep);
     std::fs::write(&scene_path, text).unwrap();
     let out = dir.join("sweep");
-    let child = spawn(&["sweep", s(&scene_path), "--shard", "0/20000", "--out", s(&out)]);
-    std::thread::sleep(Duration::from_millis(500));
+    let mut child = spawn(&["sweep", s(&scene_path), "--shard", "0/20000", "--out", s(&out)]);
+    // Ready once the handlers are in place, which is where validation begins.
+    let pid = child.id();
+    wait_until(&mut child, "the sweep's signal handlers", || catches_sigint(pid));
     kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
     let signalled = std::time::Instant::now();
     let output = wait_within(child, QUICK, "a sweep interrupted while validating");
@@ -387,8 +393,9 @@ fn a_signal_stops_a_suite_while_it_validates() {
         std::fs::write(scenes.join(format!("{i:05}.toml")), &text).unwrap();
     }
     let out = dir.join("suite");
-    let child = spawn(&["suite", s(&scenes), "--shard", "0/20000", "--out", s(&out)]);
-    std::thread::sleep(Duration::from_millis(500));
+    let mut child = spawn(&["suite", s(&scenes), "--shard", "0/20000", "--out", s(&out)]);
+    let pid = child.id();
+    wait_until(&mut child, "the suite's signal handlers", || catches_sigint(pid));
     kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
     let signalled = std::time::Instant::now();
     let output = wait_within(child, QUICK, "a suite interrupted while validating");
@@ -789,25 +796,57 @@ const NUMERIC_KEYS: &[(&str, &str, &[f64])] = &[
     ("paper_drawer.toml", "grasp.angular_damping", &[]),
 ];
 
-/// What `mechlab run` would exit with: 2 invalid input, 0 opened, 1 otherwise.
-fn exit_code(scene_file: &Path, overrides: &[Override]) -> i32 {
+/// Checks of one key against another that name the other key: (the key changed,
+/// the key named, what the reason says).
+/// The start pose's reachability is keyed on the handle; the default approach
+/// depends on the hinge.
+const RELATED_CHECKS: [(&str, &str, &str); 5] = [
+    ("mechanism.hinge", "mechanism.handle", "from the hinge axis"),
+    (
+        "mechanism.hinge",
+        "mechanism.handle",
+        "the arm cannot put its tool point on the handle",
+    ),
+    (
+        "grasp.approach",
+        "mechanism.handle",
+        "the arm cannot put its tool point on the handle",
+    ),
+    ("mechanism.axis", "stop.opening", "the tool cannot follow the opening"),
+    ("mechanism.range", "stop.opening", "the least travel to the range end"),
+];
+
+/// How a case ended: refused naming a key, or run to a summary with the bounds
+/// it must keep, and the exit code `mechlab run` gives it.
+enum Ended {
+    Refused(mechlab::error::InputError),
+    Ran(serde_json::Value, i32, RunBounds),
+}
+
+fn end_of(scene_file: &Path, overrides: &[Override]) -> Ended {
     match Scene::load(scene_file, overrides).and_then(AnySetup::new) {
-        Err(_) => 2,
-        Ok(ready) => match mechlab::with_setup!(&ready, s => run(s, &mut NoObserver, None))
-            .unwrap()
-            .outcome
-        {
-            Outcome::Opened => 0,
-            _ => 1,
-        },
+        Err(e) => Ended::Refused(e),
+        Ok(ready) => {
+            let summary = mechlab::with_setup!(&ready, s => run(s, &mut NoObserver, None)).unwrap();
+            let scene = ready.scene();
+            let bounds = RunBounds {
+                dt: scene.sim.dt,
+                duration: scene.sim.duration,
+                range: scene.mechanism.range,
+                stop_opening: scene.stop.opening,
+            };
+            let code = if summary.outcome == Outcome::Opened { 0 } else { 1 };
+            Ended::Ran(serde_json::from_str(&summary.to_json()).unwrap(), code, bounds)
+        }
     }
 }
 
 /// Every numeric scene key (each array element on its own) through extreme finite
-/// values, 1e-300 to 1e300 of both signs and random magnitudes between: every run
-/// ends within a bounded time, as invalid input or a finished run.
+/// values, 1e-300 to 1e300 of both signs and random magnitudes between: every case
+/// ends within a bounded time, refused naming its own key or run to a finite
+/// summary consistent with the scene.
 #[test]
-fn every_numeric_key_at_extreme_values_ends_within_bounded_time() {
+fn every_numeric_key_at_extreme_values_is_refused_by_name_or_runs_consistently() {
     let mut random = Lcg(13);
     let mut cases: Vec<(PathBuf, Override)> = Vec::new();
     for (file, key, base) in NUMERIC_KEYS {
@@ -843,31 +882,55 @@ fn every_numeric_key_at_extreme_values_ends_within_bounded_time() {
     assert!(cases.len() > 1000, "{} cases", cases.len());
     let short = Override::parse("sim.duration=0.05").unwrap();
     // Two workers over the cases; each case must end within the limit.
-    let (done, finished) = mpsc::channel::<(usize, i32)>();
+    let (done, finished) = mpsc::channel::<(usize, Ended)>();
     let cases = std::sync::Arc::new(cases);
     for worker in 0..2 {
         let (cases, done, short) = (cases.clone(), done.clone(), short.clone());
         std::thread::spawn(move || {
             for (i, (file, o)) in cases.iter().enumerate().skip(worker).step_by(2) {
-                let code = exit_code(file, &[short.clone(), o.clone()]);
-                if done.send((i, code)).is_err() {
+                let ended = end_of(file, &[short.clone(), o.clone()]);
+                if done.send((i, ended)).is_err() {
                     return;
                 }
             }
         });
     }
     drop(done);
-    let mut seen = 0;
+    let (mut seen, mut refused) = (0, 0);
     while seen < cases.len() {
-        let (i, code) = finished.recv_timeout(QUICK).unwrap_or_else(|_| {
+        let (i, ended) = finished.recv_timeout(QUICK).unwrap_or_else(|_| {
             panic!(
                 "a run did not end within {QUICK:?} (after {seen} of {} cases)",
                 cases.len()
             )
         });
-        assert!([0, 1, 2].contains(&code), "{:?}: exit {code}", cases[i].1);
+        let (file, o) = &cases[i];
+        match ended {
+            Ended::Refused(e) => {
+                let related = RELATED_CHECKS
+                    .iter()
+                    .any(|(changed, named, says)| *changed == o.key && e.key == *named && e.reason.contains(says));
+                assert!(
+                    e.key == o.key || related,
+                    "{} {}={}: refused naming {}: {}",
+                    file.display(),
+                    o.key,
+                    o.value,
+                    e.key,
+                    e.reason
+                );
+                refused += 1;
+            }
+            Ended::Ran(summary, code, bounds) => assert_consistent_summary(&summary, code, &bounds),
+        }
         seen += 1;
     }
+    // Both kinds occur: the extremes are refused, values between them run.
+    assert!(
+        refused > cases.len() / 4 && refused < cases.len(),
+        "{refused} of {} refused",
+        cases.len()
+    );
 }
 
 /// SIGINT, SIGTERM and SIGHUP at random points of a run with `--trace` and
@@ -886,7 +949,7 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
     for (case, (signal, expected)) in signals.into_iter().enumerate() {
         let trace = dir.join(format!("trace{case}.csv"));
         let rrd = dir.join(format!("run{case}.rrd"));
-        let child = spawn(&[
+        let mut child = spawn(&[
             "run",
             s(&scene("door.toml")),
             "--json",
@@ -896,14 +959,15 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
             s(&rrd),
             "--set",
             "sim.duration=3000",
-            // At dt 1e-4 the door opens after about 12 s of wall time (1.2 s at the
-            // default dt, within the delays below on an idle machine): every
-            // signal lands mid-run.
+            // At dt 1e-4 the door needs over 100,000 steps to open: the run is long by construction.
             "--set",
             "sim.dt=0.0001",
         ]);
-        let delay = Duration::from_millis(100 + (1400.0 * random.uniform()) as u64);
-        std::thread::sleep(delay);
+        // A random number of steps into the run: the signal lands mid-run.
+        let rows = 20 + (2000.0 * random.uniform()) as u64;
+        let pid = child.id();
+        wait_until(&mut child, "the trace's rows", || staged_size(&trace, pid) > 500 * rows);
+        let delay = format!("{rows} rows");
         kill(Pid::from_raw(child.id() as i32), signal).unwrap();
         let output = wait_within(child, QUICK, "an interrupted run");
         let stderr = String::from_utf8_lossy(&output.stderr);

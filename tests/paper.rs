@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::oracle::UrdfArm;
 use common::setup;
 use mechlab::run::{NoObserver, Run, Summary, run};
 use mechlab::scene::{Scene, sweep_overrides};
@@ -67,25 +68,52 @@ fn matched_speed_runs_open_within_ten_percent_of_each_other() {
 
 /// With d on the true tangent and ideal sensing the hierarchy's wrench task
 /// cancels the force across d in the virtual configuration; what the robot senses
-/// at the next control instant is not cancelled (the arm moved in between).
+/// at the next control instant is not cancelled (the arm moved in between). The
+/// summary's RMS is the one computed here from each step's q_v and the next q.
 #[test]
-fn the_hierarchys_estimated_f_perp_with_fixed_d_is_not_identically_zero() {
-    let s = summary(
+fn the_hierarchys_estimated_f_perp_with_fixed_d_is_what_the_next_instant_senses() {
+    let s = setup(
+        "paper_drawer.toml",
         &[
             "robot.stiffness=40",
             "controller.kappa=15",
             "controller.strategy=hierarchical",
             "controller.estimator={kind = \"fixed\", direction = [0.0, 0.0, 1.0]}",
             "sensing={}",
-        ]
-        .map(String::from),
+        ],
     );
-    println!(
-        "RMS f_perp estimated {} N, measured {} N",
-        s.rms_f_perp_estimated, s.rms_f_perp_measured
+    let arm = UrdfArm::bundled();
+    let stiffness: Vec<f64> = s.stiffness.iter().copied().collect();
+    let mut run = Run::new(&s);
+    let mut samples = Vec::new();
+    let outcome = loop {
+        let (sample, end) = run.advance();
+        samples.push(sample);
+        if let Some((outcome, _)) = end {
+            break outcome;
+        }
+    };
+    assert_eq!(outcome, mechlab::run::Outcome::Opened);
+    let mut after: Vec<Vec<f64>> = samples.iter().skip(1).map(|s| s.q.iter().copied().collect()).collect();
+    after.push(run.world().measure().q.iter().copied().collect());
+    let sum_sq: f64 = samples
+        .iter()
+        .zip(&after)
+        .map(|(sample, q)| {
+            let f = arm.impedance_force(q, sample.q_v.as_slice(), &stiffness);
+            let t = sample.tangent;
+            (f - t * t.dot(&f)).norm_squared()
+        })
+        .sum();
+    let expected = (sum_sq / samples.len() as f64).sqrt();
+    let reported = run.summary(outcome, None, 0.0).rms_f_perp_estimated;
+    println!("RMS f_perp estimated {reported} N, independently {expected} N");
+    assert!(
+        (reported - expected).abs() < 1e-4 * expected,
+        "{reported} N against {expected} N"
     );
-    assert!(s.time_to_open.is_some(), "{s:?}");
-    assert!(s.rms_f_perp_estimated > 1e-4, "{} N", s.rms_f_perp_estimated);
+    // Measured 0.014 N at issue 11; the cancelled force at the tick would be ~1e-14 N.
+    assert!((0.007..0.028).contains(&expected), "{expected} N");
 }
 
 /// The velocity filter started 20 degrees off the straight guide turns onto it:

@@ -3,18 +3,17 @@
 
 mod common;
 
-use common::{decode_file, event_texts, mechlab, recording_chunks, root, scalar_series, scratch, setup};
+use common::{
+    RunBounds, assert_consistent_summary, decode_file, event_texts, mechlab, recording_chunks, root, scalar_series,
+    scratch, setup, staged_size, wait_until,
+};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
 use mechlab::record::{DEFAULT_RATE_HZ, Recorder};
 use mechlab::run::{NoObserver, Observers, Outcome, run};
-use mechlab::scene::Scene;
-use mechlab::setup::AnySetup;
 use mechlab::trace::TraceWriter;
-use mechlab::with_setup;
 use proptest::prelude::*;
 
 /// Each file in tests/invalid names, on its first line, the key its error must name.
@@ -168,7 +167,8 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
     let trace = dir.join("trace.csv");
     let rrd = dir.join("run.rrd");
     let scene = root().join("scenes/door.toml");
-    let child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+    // At dt 1e-4 the door needs over 100,000 steps to open: the run is long by construction.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
         .args([
             "run",
             scene.to_str().unwrap(),
@@ -176,29 +176,40 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
             "--trace",
             trace.to_str().unwrap(),
         ])
-        .args(["--record", rrd.to_str().unwrap(), "--set", "sim.duration=3000"])
+        .args([
+            "--record",
+            rrd.to_str().unwrap(),
+            "--set",
+            "sim.duration=3000",
+            "--set",
+            "sim.dt=0.0001",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
+    // Ready once the staged trace holds rows: the step loop runs.
+    let pid = child.id();
+    wait_until(&mut child, "the trace's first rows", || {
+        staged_size(&trace, pid) > 16_384
+    });
+    let status = Command::new("kill").args(["-INT", &pid.to_string()]).status().unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["outcome"], "aborted");
-    assert!(summary["abort_reason"].as_str().unwrap().contains("interrupted"));
+    assert_eq!(summary["abort_reason"], "interrupted by the user");
+    assert!(summary["time_to_open"].is_null());
     let rows = trace_rows(&trace);
     let steps = summary["steps"].as_u64().unwrap();
     assert!(steps > 0);
     assert_eq!(rows.len() as u64, steps, "the trace stops short of the last step");
     assert!(rows.iter().all(|r| r.len() == 52));
-    assert_recording_complete(&rrd, steps, "aborted: interrupted");
+    let sim_time = summary["sim_time"].as_f64().unwrap();
+    assert!((sim_time - steps as f64 * 1e-4).abs() < 1e-9, "{summary}");
+    assert_recording_complete(&rrd, steps, "aborted: interrupted by the user");
 }
 
 /// The JSON summary without the measured wall time.
@@ -268,17 +279,68 @@ fn scene_text(
     )
 }
 
-fn load_text(text: &str) -> Result<AnySetup, mechlab::error::InputError> {
-    let path = Path::new("random.toml");
-    let table = mechlab::scene::parse_toml(path, text)?;
-    AnySetup::new(Scene::from_table(path, &table)?)
+/// Writes `text` as a scene file and runs it from the command line:
+/// (exit code, stdout, stderr, the file's path).
+fn run_text(text: &str) -> (i32, String, String, String) {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = scratch(&format!("random-{call}"));
+    let path = dir.join("random.toml");
+    std::fs::write(&path, text).unwrap();
+    let path = path.to_str().unwrap().to_string();
+    let (code, stdout, stderr) = mechlab(&["run", &path, "--json"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+    (code, stdout, stderr, path)
+}
+
+/// The key an `error: <file>: <key>: <reason>` line names; fails unless the line has that form.
+fn error_key<'a>(stderr: &'a str, path: &str) -> &'a str {
+    assert_eq!(stderr.lines().count(), 1, "not one line: {stderr}");
+    let rest = stderr
+        .strip_prefix(&format!("error: {path}: "))
+        .unwrap_or_else(|| panic!("not `error: {path}: ...`: {stderr}"));
+    let (key, reason) = rest.split_once(": ").unwrap_or_else(|| panic!("no reason: {stderr}"));
+    assert!(!reason.trim().is_empty(), "{stderr}");
+    key
+}
+
+/// The bounds of a run of [`scene_text`].
+fn bounds(revolute: bool) -> RunBounds {
+    let end = if revolute { 1.2 } else { 0.3 };
+    RunBounds {
+        dt: 0.001,
+        duration: 0.2,
+        range: [0.0, end],
+        stop_opening: end,
+    }
+}
+
+/// The dotted key of each `key = value` line of `text`: (line index, key).
+fn dotted_keys(text: &str) -> Vec<(usize, String)> {
+    let mut table = String::new();
+    let mut keys = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            table = header.to_string();
+        } else if let Some((key, _)) = line.split_once(" = ") {
+            let full = if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            };
+            keys.push((i, full));
+        }
+    }
+    keys
 }
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
+    /// Valid values run to a summary consistent with the scene and the exit code;
+    /// values at the edge may be refused, but naming a key the scene sets.
     #[test]
-    fn random_valid_scenes_never_panic(
+    fn random_valid_scenes_run_to_consistent_summaries(
         mass in 0.05f64..30.0,
         friction in 0.0f64..50.0,
         damping in 0.0f64..50.0,
@@ -291,30 +353,48 @@ proptest! {
         latch in prop::option::of((0.1f64..50.0, 0.001f64..0.2)),
     ) {
         let text = scene_text(mass, friction, damping, spring, kappa, stiffness, strategy, revolute, compliant, latch);
-        match load_text(&text) {
-            Ok(setup) => {
-                let summary = with_setup!(&setup, s => run(s, &mut NoObserver, None)).unwrap();
-                prop_assert!(summary.steps > 0);
-            }
-            // Values at the edge may still be refused (an inertia too small for the door), but clearly.
-            Err(e) => prop_assert!(!e.key.is_empty() && !e.reason.is_empty()),
+        let (code, stdout, stderr, path) = run_text(&text);
+        if code == 2 {
+            let key = error_key(&stderr, &path);
+            let keys: Vec<String> = dotted_keys(&text).into_iter().map(|(_, k)| k).collect();
+            // The door's inertia is derived from its mass when not given.
+            prop_assert!(keys.iter().any(|k| k == key) || key == "mechanism.inertia", "{key} in {stderr}");
+        } else {
+            let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+            prop_assert_eq!(summary["strategy"].as_str(), Some(strategy));
+            assert_consistent_summary(&summary, code, &bounds(revolute));
         }
     }
 
+    /// Any text in any value: an error naming that key (or the TOML line it broke),
+    /// or, where the text is a valid value, a consistent run.
     #[test]
-    fn random_strings_in_any_field_give_an_error_or_a_run(field in 0usize..60, junk in "\\PC{0,12}") {
+    fn random_strings_in_any_field_give_an_error_naming_it_or_a_run(field in 0usize..60, junk in "\\PC{0,12}") {
         let base = scene_text(1.2, 0.0, 0.0, 0.0, 10.0, 100.0, "hierarchical", false, false, Some((3.0, 0.01)));
+        let keys = dotted_keys(&base);
+        let (target, full_key) = keys[field % keys.len()].clone();
         let lines: Vec<&str> = base.lines().collect();
-        let value_lines: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(" = ")).collect();
-        let target = value_lines[field % value_lines.len()];
         let key = lines[target].split(" = ").next().unwrap();
         let replaced: Vec<String> = lines
             .iter()
             .enumerate()
             .map(|(i, l)| if i == target { format!("{key} = {junk}") } else { l.to_string() })
             .collect();
-        if let Ok(setup) = load_text(&replaced.join("\n")) {
-            with_setup!(&setup, s => run(s, &mut NoObserver, None)).unwrap();
+        let (code, stdout, stderr, path) = run_text(&replaced.join("\n"));
+        if code == 2 {
+            let named = error_key(&stderr, &path);
+            let line = named
+                .strip_prefix("line ")
+                .and_then(|l| l.split(',').next())
+                .and_then(|n| n.parse::<usize>().ok());
+            prop_assert!(
+                named == full_key || line.is_some_and(|l| l > target),
+                "{full_key} = {junk:?}: {stderr}"
+            );
+        } else {
+            let summary: serde_json::Value = serde_json::from_str(&stdout)
+                .unwrap_or_else(|e| panic!("{full_key} = {junk:?}: exit {code}, {e}: {stdout}{stderr}"));
+            assert_consistent_summary(&summary, code, &bounds(false));
         }
     }
 }

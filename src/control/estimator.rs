@@ -59,7 +59,9 @@ impl TangentEstimator {
                 } else {
                     1.0
                 };
-                self.direction = self.direction.try_slerp(&measured, step, 1e-12).unwrap_or(measured);
+                // Renormalised: slerp's round-off would otherwise accumulate over the steps.
+                let turned = self.direction.try_slerp(&measured, step, 1e-12).unwrap_or(measured);
+                self.direction = Unit::new_normalize(turned.into_inner());
             }
         }
         self.direction

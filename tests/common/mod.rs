@@ -2,6 +2,8 @@
 //! folders, random configurations and decoding of recordings.
 #![allow(dead_code)] // each test binary uses a different part
 
+pub mod oracle;
+
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -9,7 +11,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use mechlab::commands::prepare;
-use mechlab::record::{EVENTS, STEP};
+use mechlab::record::{EVENTS, SIM_TIME, STEP};
 use mechlab::robot::{JointVector, RobotModel};
 use mechlab::scene::Override;
 use mechlab::setup::AnySetup;
@@ -317,4 +319,138 @@ pub fn event_texts(chunks: &[Chunk]) -> Vec<String> {
                 .map(|row| row[0].as_str().to_string())
         })
         .collect()
+}
+
+/// The scalar series at `path` with both timelines: (step, sim_time [s], value), in step order.
+pub fn timed_scalar_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64, f64)> {
+    let component = Scalars::descriptor_scalars().component;
+    let mut rows: Vec<(i64, f64, f64)> = chunks_of(chunks, path)
+        .filter(|c| !c.is_static())
+        .flat_map(|c| {
+            let steps = c
+                .iter_component_indices(STEP.into(), component)
+                .map(|(t, _)| t.as_i64());
+            let times = c
+                .iter_component_indices(SIM_TIME.into(), component)
+                .map(|(t, _)| t.as_i64() as f64 * 1e-9);
+            let values = c.iter_component::<Scalar>(component).map(|row| {
+                assert_eq!(row.len(), 1, "{path}: {} values in a row", row.len());
+                row[0].0.0
+            });
+            steps
+                .zip(times)
+                .zip(values)
+                .map(|((s, t), v)| (s, t, v))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    rows.sort_by_key(|(step, _, _)| *step);
+    rows
+}
+
+/// The event log: (sim_time [s], text), in time order.
+pub fn timed_events(chunks: &[Chunk]) -> Vec<(f64, String)> {
+    let component = TextLog::descriptor_text().component;
+    let mut events: Vec<(f64, String)> = chunks_of(chunks, EVENTS)
+        .flat_map(|c| {
+            let times = c
+                .iter_component_indices(SIM_TIME.into(), component)
+                .map(|(t, _)| t.as_i64() as f64 * 1e-9);
+            let texts = c
+                .iter_component::<Text>(component)
+                .map(|row| row[0].as_str().to_string());
+            times.zip(texts).collect::<Vec<_>>()
+        })
+        .collect();
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    events
+}
+
+/// Waits until `ready()` holds, polling every 5 ms: the readiness marker a test
+/// sends a signal after. Fails if `child` ends first or after [`HANG`].
+pub fn wait_until(child: &mut Child, what: &str, ready: impl Fn() -> bool) {
+    let started = Instant::now();
+    while !ready() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("`mechlab` ended ({status}) before {what}");
+        }
+        if started.elapsed() > HANG {
+            let _ = child.kill();
+            panic!("{what}: not after {HANG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// The size of the file mechlab stages for `target` (`.<name>.partial-<pid>`), 0 if none yet.
+pub fn staged_size(target: &Path, pid: u32) -> u64 {
+    let name = target.file_name().unwrap().to_string_lossy();
+    let staged = target.with_file_name(format!(".{name}.partial-{pid}"));
+    std::fs::metadata(staged).map_or(0, |m| m.len())
+}
+
+/// Whether process `pid` has installed its handler for SIGINT (its `SigCgt` mask
+/// in /proc): from then on it ends cleanly on a signal.
+pub fn catches_sigint(pid: u32) -> bool {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("SigCgt:"))
+        .and_then(|mask| u64::from_str_radix(mask.trim(), 16).ok())
+        .is_some_and(|mask| mask & (1 << (nix::libc::SIGINT - 1)) != 0)
+}
+
+/// What a run's summary must agree with: the scene's period, budget and travel.
+pub struct RunBounds {
+    pub dt: f64,
+    pub duration: f64,
+    pub range: [f64; 2],
+    pub stop_opening: f64,
+}
+
+/// A `--json` summary is finite and consistent with itself, the scene and the exit code.
+pub fn assert_consistent_summary(summary: &serde_json::Value, code: i32, bounds: &RunBounds) {
+    let number = |key: &str| {
+        summary[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("`{key}` is not a finite number in {summary}"))
+    };
+    let outcome = summary["outcome"].as_str().unwrap_or_default();
+    let expected_code = match outcome {
+        "opened" => 0,
+        "timeout" | "aborted" | "diverged" => 1,
+        other => panic!("outcome `{other}` in {summary}"),
+    };
+    assert_eq!(code, expected_code, "{summary}");
+    let steps = summary["steps"].as_u64().unwrap();
+    let sim_time = number("sim_time");
+    assert!((sim_time - steps as f64 * bounds.dt).abs() < 1e-9, "{summary}");
+    assert!(sim_time <= bounds.duration + 0.5 * bounds.dt, "{summary}");
+    if outcome == "timeout" {
+        assert!(sim_time >= bounds.duration - 1.5 * bounds.dt, "{summary}");
+    }
+    let opening = number("opening");
+    let slack = 0.01 * (bounds.range[1] - bounds.range[0]);
+    assert!(
+        opening >= bounds.range[0] - slack && opening <= bounds.range[1] + slack,
+        "opening outside {:?}: {summary}",
+        bounds.range
+    );
+    match outcome {
+        "opened" => {
+            assert_eq!(summary["time_to_open"].as_f64(), Some(sim_time), "{summary}");
+            assert!(opening >= bounds.stop_opening - 1e-4, "{summary}");
+        }
+        _ => assert!(summary["time_to_open"].is_null(), "{summary}"),
+    }
+    match outcome {
+        "aborted" | "diverged" => assert!(
+            summary["abort_reason"].as_str().is_some_and(|r| !r.is_empty()),
+            "{summary}"
+        ),
+        _ => assert!(summary["abort_reason"].is_null(), "{summary}"),
+    }
+    for key in ["rms_f_perp_estimated", "rms_f_perp_measured", "peak_force_measured"] {
+        assert!(number(key) >= 0.0, "{key}: {summary}");
+    }
 }

@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Plants each bug of MUTANTS in turn, runs the whole test suite, and reports which
+tests catch it: a check that the tests have teeth (docs/testing.md keeps the result).
+
+Usage: scripts/mutants.py [--only N,N,...] [--out FILE.md]
+
+Each mutant replaces one exact piece of source text that must occur exactly once.
+The source is restored after every mutant, also on Ctrl-C. The files a mutant
+touches must have no uncommitted changes.
+"""
+
+import argparse
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (file, text as it is, text with the bug, what the bug is)
+MUTANTS = [
+    ("src/trace.rs",
+     "for x in [s.mech_pos, s.mech_vel, s.f_perp_est, s.f_perp_meas] {",
+     "for x in [s.mech_pos, s.mech_vel, s.f_perp_meas, s.f_perp_est] {",
+     "the trace's f_perp_est and f_perp_meas values swapped"),
+    ("src/control/limits.rs",
+     "if self.active[i] || !model.is_limited(i) {",
+     "if true || self.active[i] || !model.is_limited(i) {",
+     "the joint-limit level switched off"),
+    ("src/scene/mod.rs",
+     "-self.release * x / self.engage",
+     "-0.5 * self.release * x / self.engage",
+     "the latch gives way at half its release force"),
+    ("src/control/estimator.rs",
+     "let alpha = 1.0 - (-dt / time_constant).exp();",
+     "let alpha = 1.0;",
+     "the velocity filter's low-pass removed"),
+    ("src/control/hierarchy.rs",
+     "Some(sigma / (sigma * sigma + damping))",
+     "Some(1.0 / sigma)",
+     "the damped inverse not damped"),
+    ("src/control/strategy.rs",
+     "} else if cfg.orientation == OrientationMode::Hold {",
+     "} else if cfg.orientation == OrientationMode::Comply {",
+     "orientation = \"hold\" ignored (the tool aligns instead)"),
+    ("src/control/strategy.rs",
+     "            NullspaceMode::TorqueMinimization => stack.push(Task::new(\n"
+     "                TaskType::JointTorque,",
+     "            NullspaceMode::TorqueMinimization => stack.push(Task::new(\n"
+     "                TaskType::JointPosition,",
+     "nullspace = \"torque_minimization\" ignored (it centres the joints)"),
+    ("src/run.rs",
+     "time_to_open: (outcome == Outcome::Opened).then_some(sim_time),",
+     "time_to_open: (outcome == Outcome::Opened).then_some(sim_time - scene.sim.dt),",
+     "time_to_open one period early"),
+    ("src/run.rs",
+     "rms_f_perp_estimated: (self.sum_sq_est / steps).sqrt(),",
+     "rms_f_perp_estimated: (self.sum_sq_est / (steps + 1.0)).sqrt(),",
+     "rms_f_perp_estimated over one step too many"),
+    ("src/run.rs",
+     "(self.mode != OrientationMode::Comply).then(|| (self.sum_sq / steps).sqrt())",
+     "(self.mode != OrientationMode::Comply).then(|| self.sum_sq / steps)",
+     "rms_orientation_error without the square root"),
+    ("src/run.rs",
+     "grasp_force: MovingAverage::new((FORCE_WINDOW_S / scene.sim.dt).round() as usize),",
+     "grasp_force: MovingAverage::new((FORCE_WINDOW_S / scene.sim.dt).round() as usize / 2),",
+     "the peak force averaged over half its window"),
+    ("src/run.rs",
+     "                self.next = control_instant(self.setup, &self.world, self.controller.as_mut(), &self.q_v);\n"
+     "                self.next.force",
+     "                self.next = control_instant(self.setup, &self.world, self.controller.as_mut(), &self.q_v);\n"
+     "                now.force",
+     "f_est from the instant before the step, not the one after"),
+    ("src/trace.rs",
+     "for x in [p.x, p.y, p.z, r.w, r.i, r.j, r.k] {",
+     "for x in [p.x, p.y, p.z, r.i, r.j, r.k, r.w] {",
+     "the trace's tool quaternion in x, y, z, w order"),
+    ("src/record/mod.rs",
+     "stream.set_duration_secs(SIM_TIME, t);",
+     "stream.set_duration_secs(SIM_TIME, t * 1.001);",
+     "the recording's sim_time 0.1 % fast"),
+    ("src/commands.rs",
+     "    } else if summary.outcome == Outcome::Opened {\n        EXIT_OPENED",
+     "    } else if summary.outcome != Outcome::Timeout {\n        EXIT_OPENED",
+     "a diverged or aborted run exits 0"),
+    ("src/scene/reader.rs",
+     "other => return Err(self.error(key, format!(\"expected a number, found {}\", type_name(other)))),",
+     "other => return Err(self.error(\"value\", format!(\"expected a number, found {}\", type_name(other)))),",
+     "a value of the wrong type names `value`, not its key"),
+    ("src/study/batch.rs",
+     "StudyError::Output(InputError::new(dir, \"--out\", format!(\"cannot write: {error}\")))",
+     "StudyError::Input(InputError::new(dir, \"--out\", format!(\"cannot write: {error}\")))",
+     "a study's write failure exits 2 as invalid input"),
+    ("src/run.rs",
+     "        if let Some(reason) = self.divergence(sample) {\n"
+     "            return Some((Outcome::Diverged, Event::Diverged(reason)));\n"
+     "        }\n",
+     "",
+     "the divergence check after a step removed"),
+]
+
+RUNNING = re.compile(r"^\s+Running (?:unittests )?(\S+)")
+FAILED = re.compile(r"^test (\S+) \.\.\. FAILED")
+
+
+def run_suite(timeout_s):
+    """Runs `cargo test --release --no-fail-fast`: (compiled, failing tests, seconds)."""
+    started = time.time()
+    try:
+        result = subprocess.run(
+            ["cargo", "test", "--release", "--no-fail-fast"],
+            cwd=ROOT, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return True, ["(the suite did not finish within the time limit)"], time.time() - started
+    output = result.stdout + result.stderr
+    compiled = "could not compile" not in output
+    failing, binary = [], "?"
+    for line in output.splitlines():
+        running = RUNNING.match(line)
+        if running:
+            binary = Path(running.group(1)).stem
+        failed = FAILED.match(line)
+        if failed:
+            failing.append(f"{binary}::{failed.group(1)}")
+    return compiled, failing, time.time() - started
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--only", help="comma-separated mutant numbers (1-based)")
+    parser.add_argument("--out", help="also write the table to this Markdown file")
+    parser.add_argument("--timeout", type=float, default=1200, help="seconds per suite run")
+    args = parser.parse_args()
+    chosen = range(1, len(MUTANTS) + 1)
+    if args.only:
+        chosen = [int(n) for n in args.only.split(",")]
+    for number in chosen:
+        path, before, _, what = MUTANTS[number - 1]
+        count = (ROOT / path).read_text().count(before)
+        if count != 1:
+            sys.exit(f"mutant {number} ({what}): its text occurs {count} times in {path}")
+        dirty = subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT)
+        if dirty.returncode != 0:
+            sys.exit(f"{path} has uncommitted changes: commit or stash them first")
+
+    rows = []
+    for number in chosen:
+        path, before, after, what = MUTANTS[number - 1]
+        file = ROOT / path
+        original = file.read_text()
+        try:
+            file.write_text(original.replace(before, after))
+            compiled, failing, seconds = run_suite(args.timeout)
+        finally:
+            file.write_text(original)
+        if not compiled:
+            verdict = "did not compile"
+        elif failing:
+            verdict = "caught"
+        else:
+            verdict = "**survived**"
+        rows.append((number, what, path, verdict, failing))
+        print(f"{number:2}. {what}: {verdict} in {seconds:.0f} s", file=sys.stderr)
+        for test in failing:
+            print(f"      {test}", file=sys.stderr)
+
+    lines = ["| # | planted bug | file | result | failing tests |", "|---|---|---|---|---|"]
+    for number, what, path, verdict, failing in rows:
+        tests = "<br>".join(f"`{t}`" for t in failing) or "none"
+        lines.append(f"| {number} | {what} | `{path}` | {verdict} | {tests} |")
+    table = "\n".join(lines) + "\n"
+    print(table)
+    if args.out:
+        Path(args.out).write_text(table)
+    survived = sum(1 for row in rows if row[3] != "caught")
+    sys.exit(1 if survived else 0)
+
+
+if __name__ == "__main__":
+    main()
