@@ -320,6 +320,35 @@ fn a_drawer_s_summary_trace_and_recording_agree_value_by_value() {
         assert_eq!(out.trace.vector(k, "tangent"), Vector3::z(), "row {k}");
         assert_eq!(out.trace.vector(k, "d"), Vector3::z(), "row {k}");
     }
+    // mech_vel is the rate of mech_pos (the engine integrates the position with the
+    // new velocity and corrects it a little, in f32); the grasp carries the drawer's weight, 1.2 kg, wherever it
+    // moves steadily.
+    let (positions, velocities) = (out.trace.values("mech_pos"), out.trace.values("mech_vel"));
+    let integral: f64 = velocities[1..].iter().sum::<f64>() * 0.001;
+    let travel = positions.last().unwrap() - positions[0];
+    assert!(
+        (integral - travel).abs() < 0.01 * travel,
+        "mech_vel integrates to {integral} m, mech_pos moved {travel} m"
+    );
+    for k in 1000..positions.len() {
+        let rate = (positions[k] - positions[k - 1]) / 0.001;
+        assert!(
+            (velocities[k] - rate).abs() < 3e-3,
+            "row {k}: mech_vel {} vs {rate}",
+            velocities[k]
+        );
+    }
+    let steady: Vec<f64> = (2..positions.len())
+        .filter(|&k| (velocities[k] - velocities[k - 1]).abs() < 1e-5 && velocities[k] > 1e-3)
+        .map(|k| out.trace.vector(k, "f_meas").z)
+        .collect();
+    let mean = steady.iter().sum::<f64>() / steady.len() as f64;
+    println!("{} steady rows, mean measured lift {mean} N", steady.len());
+    assert!(
+        steady.len() > 1000 && (mean - 1.2 * 9.81).abs() < 0.01 * 1.2 * 9.81,
+        "{} rows, {mean} N",
+        steady.len()
+    );
     // The rigid grasp carries the tool with the drawer.
     let (lift, travel) = (
         out.trace.tool(out.trace.rows.len() - 1).translation.z - out.trace.tool(0).translation.z,
