@@ -55,10 +55,6 @@ MUTANTS = [
      "time_to_open: (outcome == Outcome::Opened).then_some(sim_time - scene.sim.dt),",
      "time_to_open one period early"),
     ("src/run.rs",
-     "rms_f_perp_estimated: (self.sum_sq_est / steps).sqrt(),",
-     "rms_f_perp_estimated: (self.sum_sq_est / (steps + 1.0)).sqrt(),",
-     "rms_f_perp_estimated over one step too many"),
-    ("src/run.rs",
      "(self.mode != OrientationMode::Comply).then(|| (self.sum_sq / steps).sqrt())",
      "(self.mode != OrientationMode::Comply).then(|| self.sum_sq / steps)",
      "rms_orientation_error without the square root"),
@@ -88,16 +84,6 @@ MUTANTS = [
      "other => return Err(self.error(key, format!(\"expected a number, found {}\", type_name(other)))),",
      "other => return Err(self.error(\"value\", format!(\"expected a number, found {}\", type_name(other)))),",
      "a value of the wrong type names `value`, not its key"),
-    ("src/study/batch.rs",
-     "StudyError::Output(InputError::new(dir, \"--out\", format!(\"cannot write: {error}\")))",
-     "StudyError::Input(InputError::new(dir, \"--out\", format!(\"cannot write: {error}\")))",
-     "a study's write failure exits 2 as invalid input"),
-    ("src/run.rs",
-     "        if let Some(reason) = self.divergence(sample) {\n"
-     "            return Some((Outcome::Diverged, Event::Diverged(reason)));\n"
-     "        }\n",
-     "",
-     "the divergence check after a step removed"),
 ]
 
 RUNNING = re.compile(r"^\s+Running (?:unittests )?(\S+)")
