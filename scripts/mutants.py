@@ -84,6 +84,10 @@ MUTANTS = [
      "other => return Err(self.error(key, format!(\"expected a number, found {}\", type_name(other)))),",
      "other => return Err(self.error(\"value\", format!(\"expected a number, found {}\", type_name(other)))),",
      "a value of the wrong type names `value`, not its key"),
+    ("src/study/report.rs",
+     "(Some(c), Some(h)) if c > 0.0 => Some(100.0 * (h - c) / c),",
+     "(Some(c), Some(h)) if c > 0.0 => Some(100.0 * (h - c) / h),",
+     "the report's reductions taken relative to the hierarchy's force"),
 ]
 
 RUNNING = re.compile(r"^\s+Running (?:unittests )?(\S+)")
