@@ -98,12 +98,13 @@ def run_suite(timeout_s):
     """Runs `cargo test --release --no-fail-fast`: (compiled, failing tests, seconds)."""
     started = time.time()
     try:
+        # One stream, so that each test's result follows the `Running` line of its binary.
         result = subprocess.run(
             ["cargo", "test", "--release", "--no-fail-fast"],
-            cwd=ROOT, capture_output=True, text=True, timeout=timeout_s)
+            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         return True, ["(the suite did not finish within the time limit)"], time.time() - started
-    output = result.stdout + result.stderr
+    output = result.stdout
     compiled = "could not compile" not in output
     failing, binary = [], "?"
     for line in output.splitlines():
