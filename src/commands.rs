@@ -8,7 +8,7 @@ use crate::error::InputError;
 use crate::files::{NamedPath, check_outputs};
 pub use crate::interrupt::{interrupt_flag, interrupted_exit_code};
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
-use crate::robot::mesh_files;
+use crate::robot::{mesh_files, shape_files};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene, UrdfSource};
 use crate::setup::{AnySetup, Setup};
@@ -71,6 +71,13 @@ pub fn input_files<const N: usize>(setup: &Setup<N>) -> Vec<(PathBuf, &'static s
         mesh_files(&setup.robot)
             .into_iter()
             .map(|mesh| (mesh, "a mesh of robot.urdf")),
+    );
+    let mechanism = &scene.mechanism;
+    inputs.extend(mechanism.urdf.iter().map(|urdf| (urdf.clone(), "mechanism.urdf")));
+    inputs.extend(
+        shape_files(mechanism.links.iter().flat_map(|link| &link.visuals))
+            .into_iter()
+            .map(|mesh| (mesh, "a mesh of mechanism.urdf")),
     );
     inputs
 }

@@ -23,6 +23,25 @@ impl InputError {
     }
 }
 
+/// A number for a message: as written for ordinary magnitudes, in exponent form
+/// for tiny and huge ones (`1e308`, not 309 digits).
+pub fn shown(x: f64) -> String {
+    if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A measured number for a message with `digits` decimals, in exponent form when huge.
+pub fn rounded(x: f64, digits: usize) -> String {
+    if x.abs() < 1e6 {
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.digits$e}")
+    }
+}
+
 /// Text with its control characters escaped (`\n`, `\u{1b}`), so that what a user
 /// wrote cannot break a message's line or drive the terminal.
 pub fn escaped(text: &str) -> String {

@@ -26,7 +26,14 @@ pub fn read_capped(path: &Path, limit: u64) -> io::Result<String> {
 }
 
 /// Reads a file of at most `limit` bytes, as [`read_capped`] does, without decoding it.
+/// A named pipe or a socket is refused before it is opened (opening one waits for a writer).
 pub fn read_capped_bytes(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
+    use std::os::unix::fs::FileTypeExt;
+    if let Ok(kind) = std::fs::metadata(path).map(|m| m.file_type())
+        && (kind.is_fifo() || kind.is_socket())
+    {
+        return Err(io::Error::new(io::ErrorKind::InvalidInput, kind_name(kind)));
+    }
     let mut bytes = Vec::new();
     File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
@@ -38,6 +45,44 @@ pub fn read_capped_bytes(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// What a file that is not a regular one is, for a message.
+fn kind_name(kind: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_dir() {
+        "is a directory, not a file"
+    } else if kind.is_fifo() {
+        "is a named pipe (FIFO), not a regular file"
+    } else if kind.is_socket() {
+        "is a socket, not a regular file"
+    } else if kind.is_char_device() {
+        "is a character device, not a regular file"
+    } else if kind.is_block_device() {
+        "is a block device, not a regular file"
+    } else {
+        "is not a regular file"
+    }
+}
+
+/// Why `path` is not a regular file that can be read (following symbolic links), if it is not:
+/// missing, a dangling link, a link loop, a directory, a device, a pipe.
+pub fn regular_file_problem(path: &Path) -> Option<String> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => None,
+        Ok(m) => Some(kind_name(m.file_type()).to_string()),
+        Err(e) => Some(match std::fs::symlink_metadata(path) {
+            Ok(link) if link.file_type().is_symlink() => match std::fs::read_link(path) {
+                Ok(to) if e.kind() == io::ErrorKind::NotFound => {
+                    format!("is a dangling symbolic link (to {}, which does not exist)", to.display())
+                }
+                _ if e.raw_os_error() == Some(nix::libc::ELOOP) => "is a loop of symbolic links".to_string(),
+                _ => format!("cannot be followed: {e}"),
+            },
+            _ if e.kind() == io::ErrorKind::NotFound => "no such file".to_string(),
+            _ => format!("cannot be read: {e}"),
+        }),
+    }
+}
+
 /// `.<name>.<what>-<pid>` beside `target`: where staged outputs live until they are complete.
 pub fn staging_path(target: &Path, what: &str) -> PathBuf {
     let mut file = OsString::from(".");
@@ -46,8 +91,9 @@ pub fn staging_path(target: &Path, what: &str) -> PathBuf {
     target.with_file_name(file)
 }
 
-/// Removes what killed mechlab processes left beside `target` (`.<name>.partial-<pid>`,
-/// `.<name>.old-<pid>`, files or directories) when process `pid` no longer exists.
+/// Removes the files killed mechlab processes left beside `target` (`.<name>.partial-<pid>`,
+/// `.<name>.old-<pid>`) when process `pid` no longer exists. (Staged directories
+/// are locked while they are written; see `study::store::StagedDir`.)
 pub fn remove_stale_staging(target: &Path) {
     let Some(name) = target.file_name().and_then(|n| n.to_str()) else {
         return;
@@ -69,9 +115,9 @@ pub fn remove_stale_staging(target: &Path) {
             .iter()
             .find_map(|what| rest.strip_prefix(what))
             .and_then(|pid| pid.parse::<i32>().ok());
-        if pid.is_some_and(|pid| !process_exists(pid)) {
-            let path = entry.path();
-            let _ = std::fs::remove_dir_all(&path).or_else(|_| std::fs::remove_file(&path));
+        let file = entry.file_type().is_ok_and(|t| t.is_file());
+        if file && pid.is_some_and(|pid| !process_exists(pid)) {
+            let _ = std::fs::remove_file(entry.path());
         }
     }
 }
@@ -176,6 +222,12 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
         (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
         _ => resolve(a) == resolve(b),
     }
+}
+
+/// Whether `path` lies inside `folder` (at any depth; not `folder` itself), as the paths resolve.
+pub fn is_within(path: &Path, folder: &Path) -> bool {
+    let (path, folder) = (resolve(path), resolve(folder));
+    path != folder && path.starts_with(&folder)
 }
 
 /// A file a command reads or writes, with what names it on the command line or in the scene.

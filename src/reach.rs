@@ -68,8 +68,8 @@ impl fmt::Display for PathFailure {
                 angle_error,
             } => write!(
                 f,
-                "the tool cannot reach the handle with the grasp's orientation (closest: {position_error:.3} m away, \
-                 {:.1} deg off)",
+                "the tool cannot reach the handle with the grasp's orientation (closest: {} m away, {:.1} deg off)",
+                crate::error::rounded(position_error, 3),
                 angle_error.to_degrees()
             ),
             PathProblem::Singular { manipulability } => {

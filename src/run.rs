@@ -633,9 +633,10 @@ impl<'a, const N: usize> Run<'a, N> {
         let limits = self.setup.robot.velocity_limits();
         if let Some(i) = (0..N).find(|&i| next.qd[i].abs() > DIVERGENCE_RATE_FACTOR * limits[i]) {
             return Some(format!(
-                "joint {} turns at {:.1} rad/s, over {DIVERGENCE_RATE_FACTOR} times its velocity limit",
+                "joint {} turns at {} rad/s, over {DIVERGENCE_RATE_FACTOR} times its velocity limit {} rad/s",
                 i + 1,
-                next.qd[i]
+                crate::error::shown(next.qd[i]),
+                crate::error::shown(limits[i])
             ));
         }
         None

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3};
 
-use crate::error::InputError;
+use crate::error::{InputError, rounded};
 use crate::reach::{PathOptions, follow_opening};
 use crate::robot::{
     AnyRobot, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey, UrdfProblem,
@@ -122,8 +122,8 @@ fn start_error<const N: usize>(
             "mechanism.handle",
             format!(
                 "the arm cannot put its tool point on the handle with z along grasp.approach within its joint \
-                 limits, {from} (closest: {:.3} m away, z off by {:.1} deg)",
-                closest.position_error,
+                 limits, {from} (closest: {} m away, z off by {:.1} deg)",
+                rounded(closest.position_error, 3),
                 closest.angle_error.to_degrees()
             ),
         ),

@@ -533,7 +533,7 @@ fn invalid_suite_input_exits_2_and_runs_nothing() {
         ),
         (
             vec![s(&good), "--shard", "1/2"],
-            format!("error: {}: --shard: ", good.display()),
+            "error: command line: --shard: ".to_string(),
         ),
     ];
     for (args, expected) in cases {

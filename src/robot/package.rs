@@ -41,6 +41,8 @@ pub enum Unresolved {
     UnknownPackage { package: String, searched: Vec<PathBuf> },
     /// The candidate files do not exist.
     Missing { tried: Vec<PathBuf> },
+    /// The path exists but is not a regular file (a directory, a device, a pipe, a link loop).
+    NotAFile { path: PathBuf, reason: String },
     /// The URI is not one mechlab can read (another scheme, or empty).
     Unsupported(String),
 }
@@ -65,8 +67,32 @@ impl std::fmt::Display for Unresolved {
                 list(searched)
             ),
             Unresolved::Missing { tried } => write!(f, "no such file; tried {}", list(tried)),
+            Unresolved::NotAFile { path, reason } => write!(f, "{} {reason}", path.display()),
             Unresolved::Unsupported(reason) => f.write_str(reason),
         }
+    }
+}
+
+/// The path a URI without the `package://` scheme names: `file:///abs` an absolute
+/// path, a plain path relative to `folder`; any other scheme is not supported.
+pub fn plain_path(uri: &str, folder: &Path) -> Result<PathBuf, Unresolved> {
+    match uri.strip_prefix("file://") {
+        Some(path) => Ok(PathBuf::from(path)),
+        None if uri.contains("://") => Err(Unresolved::Unsupported(format!(
+            "'{}': only package://, file:// and plain paths are supported",
+            crate::error::escaped(uri)
+        ))),
+        None if uri.trim().is_empty() => Err(Unresolved::Unsupported("the file name is empty".into())),
+        None => Ok(folder.join(uri)),
+    }
+}
+
+/// `path` if it is a regular file, else why not.
+fn existing_file(path: PathBuf) -> Result<PathBuf, Unresolved> {
+    match crate::files::regular_file_problem(&path) {
+        None => Ok(path),
+        Some(_) if std::fs::symlink_metadata(&path).is_err() => Err(Unresolved::Missing { tried: vec![path] }),
+        Some(reason) => Err(Unresolved::NotAFile { path, reason }),
     }
 }
 
@@ -75,34 +101,48 @@ impl std::fmt::Display for Unresolved {
 /// `package://NAME/rest` is `ROOT/NAME/rest` for the first root (of
 /// `packages`, then the folders above the URDF file, nearest first) that holds
 /// a folder `NAME`, or that is itself named `NAME` (then `ROOT/rest`) and holds
-/// the file. `file:///abs` is an absolute path; any other URI without a scheme
-/// is a path relative to the URDF's folder.
+/// the file; NAME is one folder name and `rest` stays inside it. `file:///abs`
+/// is an absolute path; any other URI without a scheme is a path relative to
+/// the URDF's folder.
 pub fn resolve(uri: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf, Unresolved> {
     if let Some(rest) = uri.strip_prefix("package://") {
         let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
         if package.is_empty() || inner.is_empty() {
             return Err(Unresolved::Unsupported(format!("'{uri}' is not package://NAME/PATH")));
         }
-        return resolve_package(package, inner, urdf, packages);
-    }
-    let path = match uri.strip_prefix("file://") {
-        Some(path) => PathBuf::from(path),
-        None if uri.contains("://") => {
+        if matches!(package, "." | "..") || package.contains('\\') {
             return Err(Unresolved::Unsupported(format!(
-                "'{uri}': only package://, file:// and plain paths are supported"
+                "'{uri}': the package name '{package}' must be the name of a folder"
             )));
         }
-        None if uri.trim().is_empty() => return Err(Unresolved::Unsupported("the file name is empty".into())),
-        None => urdf.parent().unwrap_or(Path::new("")).join(uri),
-    };
-    if path.is_file() {
-        Ok(path)
-    } else {
-        Err(Unresolved::Missing { tried: vec![path] })
+        let inner = inside(inner).ok_or_else(|| {
+            Unresolved::Unsupported(format!(
+                "'{uri}': the path '{inner}' leads out of the package folder"
+            ))
+        })?;
+        return resolve_package(package, &inner, urdf, packages);
     }
+    existing_file(plain_path(uri, urdf.parent().unwrap_or(Path::new("")))?)
 }
 
-fn resolve_package(package: &str, inner: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf, Unresolved> {
+/// `path` (relative) with its `.` and `..` parts resolved, if it stays inside the folder it starts in.
+fn inside(path: &str) -> Option<PathBuf> {
+    use std::path::Component;
+    let mut parts: Vec<&OsStr> = Vec::new();
+    for part in Path::new(path).components() {
+        match part {
+            Component::Normal(name) => parts.push(name),
+            Component::CurDir => {}
+            Component::ParentDir => {
+                parts.pop()?;
+            }
+            Component::RootDir | Component::Prefix(_) => return None,
+        }
+    }
+    (!parts.is_empty()).then(|| parts.iter().collect())
+}
+
+fn resolve_package(package: &str, inner: &Path, urdf: &Path, packages: &PackagePath) -> Result<PathBuf, Unresolved> {
     // From the absolute path, so that a relative one still reaches the folders above it.
     let absolute = std::path::absolute(urdf).unwrap_or_else(|_| urdf.to_path_buf());
     let above_urdf = absolute
@@ -119,11 +159,10 @@ fn resolve_package(package: &str, inner: &str, urdf: &Path, packages: &PackagePa
             root.join(package)
         };
         if folder.is_dir() {
-            let candidate = folder.join(inner);
-            if candidate.is_file() {
-                return Ok(candidate);
+            match existing_file(folder.join(inner)) {
+                Err(Unresolved::Missing { tried: candidate }) => tried.extend(candidate),
+                found => return found,
             }
-            tried.push(candidate);
         }
     }
     if tried.is_empty() {

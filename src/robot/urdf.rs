@@ -6,7 +6,7 @@
 //! branches (fingers) are locked and merged into the body they hang from. Mesh
 //! files are found by [`super::package`] and read by [`super::mesh`].
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -14,6 +14,8 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use super::mesh::{TriangleMesh, load_mesh};
 use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS, Shape};
 use super::package::{PackagePath, resolve};
+use crate::error::shown;
+use crate::scene::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
 
 /// Which scene key a URDF problem belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,6 +54,110 @@ pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
 
 pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
+}
+
+/// The least principal moment of inertia of a link with mass [kg m^2] (a 1 g bead of 0.1 mm
+/// has 1e-11): the engine inverts it in f32.
+pub const MIN_INERTIA: f64 = 1e-12;
+/// The least velocity limit of an arm's joint [rad/s].
+pub const MIN_JOINT_VELOCITY: f64 = 1e-3;
+
+/// "`what` = x is outside [lower, upper]unit".
+fn outside(what: &str, x: f64, (lower, upper): (f64, f64), unit: &str) -> String {
+    format!(
+        "{what} = {} is outside [{}, {}]{unit}",
+        shown(x),
+        shown(lower),
+        shown(upper)
+    )
+}
+
+/// The first of `values` (named) outside `range`, as a reason, if any.
+fn out_of(values: &[(&str, f64)], range: (f64, f64), unit: &str) -> Option<String> {
+    values
+        .iter()
+        .find(|(_, x)| !(range.0..=range.1).contains(x))
+        .map(|(what, x)| outside(what, *x, range, unit))
+}
+
+/// An `<origin>` lies within [`MAX_POSITION`] of its frame, its angles likewise.
+fn origin_problem(origin: &urdf_rs::Pose) -> Option<String> {
+    let [x, y, z] = *origin.xyz;
+    let [r, p, yaw] = *origin.rpy;
+    let bound = (-MAX_POSITION, MAX_POSITION);
+    out_of(&[("x", x), ("y", y), ("z", z)], bound, " m")
+        .or_else(|| out_of(&[("roll", r), ("pitch", p), ("yaw", yaw)], bound, " rad"))
+        .map(|reason| format!("<origin>: {reason}"))
+}
+
+/// Every number of a URDF (robot or object) within the ranges the scene keys have,
+/// so that none overflows or vanishes in the engine's f32: masses, inertias,
+/// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`shapes`]). The reason names the element.
+pub(crate) fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
+    for link in &urdf.links {
+        let i = &link.inertial;
+        let m = i.mass.value;
+        if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
+            return Err(format!(
+                "link '{}' <inertial> <mass value=\"{}\">: outside [{}, {}] kg (or 0 for a link without mass)",
+                link.name,
+                shown(m),
+                shown(MASS_RANGE.0),
+                shown(MASS_RANGE.1)
+            ));
+        }
+        let t = &i.inertia;
+        let moments = [
+            ("ixx", t.ixx),
+            ("ixy", t.ixy),
+            ("ixz", t.ixz),
+            ("iyy", t.iyy),
+            ("iyz", t.iyz),
+            ("izz", t.izz),
+        ];
+        let problem = out_of(&moments, (-MAX_INERTIA, MAX_INERTIA), " kg m^2")
+            .map(|reason| format!("<inertia>: {reason}"))
+            .or_else(|| origin_problem(&i.origin));
+        if let Some(reason) = problem {
+            return Err(format!("link '{}' <inertial> {reason}", link.name));
+        }
+        let origins = link
+            .visual
+            .iter()
+            .map(|v| ("visual", &v.origin))
+            .chain(link.collision.iter().map(|c| ("collision", &c.origin)));
+        for (kind, origin) in origins {
+            if let Some(reason) = origin_problem(origin) {
+                return Err(format!("link '{}' <{kind}> {reason}", link.name));
+            }
+        }
+    }
+    for joint in &urdf.joints {
+        let l = &joint.limit;
+        let d = joint.dynamics.clone().unwrap_or_default();
+        let bound = (-MAX_POSITION, MAX_POSITION);
+        let problem = origin_problem(&joint.origin)
+            .or_else(|| {
+                out_of(&[("lower", l.lower), ("upper", l.upper)], bound, "")
+                    .or_else(|| out_of(&[("effort", l.effort), ("velocity", l.velocity)], (0.0, MAX_MAGNITUDE), ""))
+                    .map(|reason| format!("<limit>: {reason}"))
+            })
+            .or_else(|| {
+                out_of(&[("damping", d.damping), ("friction", d.friction)], (0.0, MAX_MAGNITUDE), "")
+                    .map(|reason| format!("<dynamics>: {reason}"))
+            })
+            .or_else(|| {
+                let mimic = joint.mimic.as_ref()?;
+                let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+                out_of(&[("multiplier", m)], (-MAX_MAGNITUDE, MAX_MAGNITUDE), "")
+                    .or_else(|| out_of(&[("offset", o)], bound, ""))
+                    .map(|reason| format!("<mimic>: {reason}"))
+            });
+        if let Some(reason) = problem {
+            return Err(format!("joint '{}' {reason}", joint.name));
+        }
+    }
+    Ok(())
 }
 
 /// The largest URDF file mechlab reads [bytes] (16 MiB).
@@ -96,6 +202,7 @@ fn build(
     base: Isometry3<f64>,
     meshes: Option<&MeshSource>,
 ) -> Result<AnyRobot, UrdfProblem> {
+    check_values(urdf).map_err(|reason| problem(UrdfKey::File, reason))?;
     let tree = Tree::new(urdf)?;
     if !tree.links.contains_key(tcp_link) {
         return Err(problem(
@@ -193,18 +300,20 @@ fn check_chain(chain: &[&urdf_rs::Joint], root: &str, tcp_link: &str) -> Result<
         .find(|j| !matches!(j.joint_type, Revolute | Continuous | Fixed))
     {
         return Err(problem(
-            UrdfKey::File,
+            UrdfKey::TcpLink,
             format!(
-                "joint '{}' is {:?}; the chain to the tool point may hold only revolute, continuous and fixed joints",
+                "joint '{}' on the chain from '{root}' to '{tcp_link}' is {:?}; the chain to the tool point may hold \
+                 only revolute, continuous and fixed joints",
                 j.name, j.joint_type
             ),
         ));
     }
     if let Some(j) = chain.iter().find(|j| is_movable(j) && j.mimic.is_some()) {
         return Err(problem(
-            UrdfKey::File,
+            UrdfKey::TcpLink,
             format!(
-                "joint '{}' on the chain to the tool point has a <mimic>; the arm's joints must move independently",
+                "joint '{}' on the chain from '{root}' to '{tcp_link}' has a <mimic>; the arm's joints must move \
+                 independently",
                 j.name
             ),
         ));
@@ -267,42 +376,38 @@ fn place_branches<'a>(
     chain: &[&'a urdf_rs::Joint],
     placement: &mut Placement<'a>,
 ) -> Result<(), UrdfProblem> {
-    let mut pending: Vec<&urdf_rs::Joint> = tree
-        .urdf
-        .joints
-        .iter()
-        .filter(|j| !placement.body_of.contains_key(j.child.link.as_str()))
-        .collect();
-    loop {
-        let before = pending.len();
-        let mut rest = Vec::new();
-        for joint in pending {
-            let parent = joint.parent.link.as_str();
-            match placement.body_of.get(parent).copied() {
-                Some(body) => {
-                    let mut frame = placement.frame_of[parent] * pose(&joint.origin);
-                    if is_movable(joint) {
-                        frame *= locked_motion(joint, tree, chain)?;
-                    }
-                    placement.insert(joint.child.link.as_str(), body, frame);
-                }
-                None => rest.push(joint),
-            }
-        }
-        if rest.is_empty() || rest.len() == before {
-            return Ok(());
-        }
-        pending = rest;
+    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+    for joint in &tree.urdf.joints {
+        children.entry(joint.parent.link.as_str()).or_default().push(joint);
     }
+    let mut mimics = Mimics {
+        tree,
+        chain: chain.iter().map(|j| j.name.as_str()).collect(),
+        resolved: HashMap::new(),
+    };
+    let mut placed: Vec<&str> = placement.body_of.keys().copied().collect();
+    placed.sort_unstable();
+    while let Some(parent) = placed.pop() {
+        let body = placement.body_of[parent];
+        for joint in children.get(parent).into_iter().flatten() {
+            let child = joint.child.link.as_str();
+            if placement.body_of.contains_key(child) {
+                continue;
+            }
+            let mut frame = placement.frame_of[parent] * pose(&joint.origin);
+            if is_movable(joint) {
+                frame *= locked_motion(joint, &mut mimics)?;
+            }
+            placement.insert(child, body, frame);
+            placed.push(child);
+        }
+    }
+    Ok(())
 }
 
 /// The motion of a locked side-branch joint at its [`locked_position`].
-fn locked_motion(
-    joint: &urdf_rs::Joint,
-    tree: &Tree,
-    chain: &[&urdf_rs::Joint],
-) -> Result<Isometry3<f64>, UrdfProblem> {
-    let position = locked_position(joint, tree, chain)?;
+fn locked_motion<'a>(joint: &'a urdf_rs::Joint, mimics: &mut Mimics<'a, '_>) -> Result<Isometry3<f64>, UrdfProblem> {
+    let position = locked_position(joint, mimics)?;
     let axis = Vector3::from(*joint.axis.xyz);
     if !all_finite(axis.as_slice()) || axis.norm() < 1e-9 {
         return Err(problem(
@@ -330,11 +435,84 @@ fn within_limits(joint: &urdf_rs::Joint, position: f64) -> bool {
         || (joint.limit.lower - tolerance..=joint.limit.upper + tolerance).contains(&position)
 }
 
+/// How a joint follows another through `<mimic>` (directly or along a chain of them):
+/// position = multiplier * position(leader) + offset; a joint without one is its own leader.
+#[derive(Clone, Copy)]
+struct Follows<'a> {
+    multiplier: f64,
+    offset: f64,
+    leader: &'a urdf_rs::Joint,
+}
+
+/// The `<mimic>` chains of a URDF's side branches, each joint's resolved once.
+struct Mimics<'a, 't> {
+    tree: &'t Tree<'a>,
+    /// The joints of the arm's chain, which no side branch may follow.
+    chain: HashSet<&'a str>,
+    resolved: HashMap<&'a str, Follows<'a>>,
+}
+
+impl<'a> Mimics<'a, '_> {
+    /// Whom `joint` follows, or why it cannot follow anyone.
+    fn follows(&mut self, joint: &'a urdf_rs::Joint) -> Result<Follows<'a>, String> {
+        let mut path: Vec<&'a urdf_rs::Joint> = Vec::new();
+        let mut on_path: HashSet<&str> = HashSet::new();
+        let mut current = joint;
+        let end = loop {
+            if let Some(known) = self.resolved.get(current.name.as_str()) {
+                break *known;
+            }
+            let Some(mimic) = &current.mimic else {
+                break Follows {
+                    multiplier: 1.0,
+                    offset: 0.0,
+                    leader: current,
+                };
+            };
+            if self.chain.contains(mimic.joint.as_str()) {
+                return Err(format!(
+                    "'{}' mimics '{}', a joint of the arm's chain",
+                    current.name, mimic.joint
+                ));
+            }
+            let Some(&next) = self.tree.joints.get(mimic.joint.as_str()) else {
+                return Err(format!(
+                    "'{}' mimics joint '{}', which does not exist",
+                    current.name, mimic.joint
+                ));
+            };
+            on_path.insert(current.name.as_str());
+            path.push(current);
+            if on_path.contains(next.name.as_str()) {
+                let names: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
+                return Err(format!(
+                    "its <mimic> joints form a cycle: {} -> {}",
+                    names.join(" -> "),
+                    next.name
+                ));
+            }
+            current = next;
+        };
+        let mut follows = end;
+        for &j in path.iter().rev() {
+            let mimic = j.mimic.as_ref().expect("the path holds joints with a <mimic>");
+            let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+            follows = Follows {
+                multiplier: m * follows.multiplier,
+                offset: m * follows.offset + o,
+                leader: follows.leader,
+            };
+            self.resolved.insert(j.name.as_str(), follows);
+        }
+        Ok(follows)
+    }
+}
+
 /// Where a movable side branch (a finger) is locked: at its zero, or, with a
 /// `<mimic>` of another locked joint, at the position the mimic gives when
 /// that joint's leader sits at its zero. A branch that cannot be locked so is an
 /// error naming the joint.
-fn locked_position(joint: &urdf_rs::Joint, tree: &Tree, chain: &[&urdf_rs::Joint]) -> Result<f64, UrdfProblem> {
+fn locked_position<'a>(joint: &'a urdf_rs::Joint, mimics: &mut Mimics<'a, '_>) -> Result<f64, UrdfProblem> {
     use urdf_rs::JointType::{Continuous, Prismatic, Revolute};
     let err = |reason: String| {
         problem(
@@ -345,39 +523,7 @@ fn locked_position(joint: &urdf_rs::Joint, tree: &Tree, chain: &[&urdf_rs::Joint
             ),
         )
     };
-    // position(joint) = multiplier * position(leader) + offset
-    let (mut multiplier, mut offset) = (1.0, 0.0);
-    let mut followed = vec![joint.name.as_str()];
-    let mut leader = joint;
-    while let Some(mimic) = &leader.mimic {
-        if chain.iter().any(|j| j.name == mimic.joint) {
-            return Err(err(format!(
-                "'{}' mimics '{}', a joint of the arm's chain",
-                leader.name, mimic.joint
-            )));
-        }
-        let Some(next) = tree.joints.get(mimic.joint.as_str()) else {
-            return Err(err(format!(
-                "'{}' mimics joint '{}', which does not exist",
-                leader.name, mimic.joint
-            )));
-        };
-        if followed.contains(&next.name.as_str()) {
-            return Err(err(format!(
-                "its <mimic> joints form a cycle: {} -> {}",
-                followed.join(" -> "),
-                next.name
-            )));
-        }
-        let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
-        if !all_finite(&[m, o]) {
-            return Err(err(format!("the <mimic> of '{}' is not finite", leader.name)));
-        }
-        offset += multiplier * o;
-        multiplier *= m;
-        followed.push(next.name.as_str());
-        leader = next;
-    }
+    let Follows { offset, leader, .. } = mimics.follows(joint).map_err(err)?;
     for j in [joint, leader] {
         if !matches!(j.joint_type, Revolute | Continuous | Prismatic) {
             return Err(err(format!(
@@ -394,14 +540,18 @@ fn locked_position(joint: &urdf_rs::Joint, tree: &Tree, chain: &[&urdf_rs::Joint
         };
         return Err(err(format!(
             "{whose} outside the limits [{}, {}] and there is no <mimic> to follow",
-            leader.limit.lower, leader.limit.upper
+            shown(leader.limit.lower),
+            shown(leader.limit.upper)
         )));
     }
+    // The leader at its zero.
     let position = offset;
     if !within_limits(joint, position) {
         return Err(err(format!(
-            "its <mimic>-consistent position {position} lies outside its limits [{}, {}]",
-            joint.limit.lower, joint.limit.upper
+            "its <mimic>-consistent position {} lies outside its limits [{}, {}]",
+            shown(position),
+            shown(joint.limit.lower),
+            shown(joint.limit.upper)
         )));
     }
     Ok(position)
@@ -472,24 +622,32 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
     let (lower, upper) = if joint.joint_type == urdf_rs::JointType::Continuous {
         (f64::NEG_INFINITY, f64::INFINITY)
     } else {
+        if limit.lower == 0.0 && limit.upper == 0.0 {
+            return Err(err(
+                "has no <limit lower=... upper=...> (both are 0); a revolute joint needs its range, a joint \
+                 without one is continuous"
+                    .into(),
+            ));
+        }
         if !all_finite(&[limit.lower, limit.upper]) || limit.lower >= limit.upper {
             return Err(err(format!(
                 "position limits [{}, {}] are not a finite range",
-                limit.lower, limit.upper
+                shown(limit.lower),
+                shown(limit.upper)
             )));
         }
         (limit.lower, limit.upper)
     };
-    if !(limit.velocity.is_finite() && limit.velocity > 0.0) {
+    if !(limit.velocity.is_finite() && limit.velocity >= MIN_JOINT_VELOCITY) {
         return Err(err(format!(
-            "velocity limit {} must be positive (<limit velocity=...>)",
-            limit.velocity
+            "velocity limit {} must be at least {MIN_JOINT_VELOCITY} rad/s (<limit velocity=...>)",
+            shown(limit.velocity)
         )));
     }
     if !(limit.effort.is_finite() && limit.effort > 0.0) {
         return Err(err(format!(
             "effort limit {} must be positive (<limit effort=...>; missing is 0); mechlab limits the joint torque to it",
-            limit.effort
+            shown(limit.effort)
         )));
     }
     if !all_finite(origin.translation.vector.as_slice()) || !all_finite(origin.rotation.coords.as_slice()) {
@@ -516,7 +674,7 @@ pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Res
         return Err(err("a value is not finite".into()));
     }
     if m < 0.0 {
-        return Err(err(format!("mass {m} is negative")));
+        return Err(err(format!("mass {} is negative", shown(m))));
     }
     let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
     if m > 0.0 {
@@ -526,6 +684,12 @@ pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Res
         if eig.min() <= 0.0 {
             return Err(err(format!(
                 "inertia is not positive definite (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
+            )));
+        }
+        if eig.min() < MIN_INERTIA {
+            return Err(err(format!(
+                "a principal moment of inertia is below {MIN_INERTIA:e} kg m^2 (principal moments {a:.3e}, {b:.3e}, \
+                 {c:.3e}); the engine cannot invert it in f32"
             )));
         }
         if a + b < c - tol || a + c < b - tol || b + c < a - tol {
@@ -625,7 +789,8 @@ pub(crate) fn shapes(
     meshes: Option<&MeshSource>,
 ) -> Result<Vec<Shape>, UrdfProblem> {
     let err = |what: &str| problem(UrdfKey::File, format!("{element}: {what}"));
-    let positive = |v: f64| v.is_finite() && v > 0.0;
+    // Positive also in the engine's f32, and no larger than a scene's positions.
+    let positive = |v: f64| (v as f32).is_normal() && v > 0.0 && v <= MAX_POSITION;
     let geometry = match geometry {
         urdf_rs::Geometry::Box { size } if size.iter().all(|&s| positive(s)) => Geometry::Box {
             size: Vector3::from(**size),
@@ -661,7 +826,11 @@ pub(crate) fn shapes(
                 })
                 .collect());
         }
-        _ => return Err(err("a shape has a size that is not positive")),
+        _ => {
+            return Err(err(&format!(
+                "a shape has a size that is not positive or is larger than {MAX_POSITION} m"
+            )));
+        }
     };
     Ok(vec![Shape {
         geometry,

@@ -14,7 +14,7 @@ use crate::control::estimator::EstimatorKind;
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use crate::error::InputError;
 use crate::files::{MAX_SCENE_BYTES, read_capped};
-use crate::robot::Shape;
+use crate::robot::{Shape, plain_path};
 use reader::{Section, dotted, shown};
 
 /// The range of `sim.dt` [s]. Every bundled scene opens at twice the upper end
@@ -171,6 +171,8 @@ pub struct Mechanism {
     /// The links of an object from URDF with their visual shapes (world frame, closed);
     /// empty for a mechanism given by the v1 keys.
     pub links: Vec<ObjectLink>,
+    /// The object's URDF file (`mechanism.urdf`), for a mechanism from one.
+    pub urdf: Option<PathBuf>,
 }
 
 /// One link of an articulated object, for drawing.
@@ -774,7 +776,7 @@ fn read_robot(path: &Path, s: &Section) -> Result<RobotSettings, InputError> {
         None => UrdfSource::Bundled,
         Some(file) if file.trim().is_empty() => return Err(s.error("urdf", "must name a file")),
         Some(uri) if uri.starts_with("package://") => UrdfSource::Package(uri),
-        Some(file) => UrdfSource::File(scene_dir.join(file)),
+        Some(uri) => UrdfSource::File(plain_path(&uri, scene_dir).map_err(|u| s.error("urdf", u.to_string()))?),
     };
     let base_position = s
         .bounded_vector3("base_position", MAX_POSITION, " m")?
@@ -883,6 +885,7 @@ fn read_v1_mechanism(s: &Section) -> Result<Mechanism, InputError> {
         latch: None,
         play: 0.0,
         links: Vec::new(),
+        urdf: None,
     };
     let inertia = s.within("inertia", 0.0, MAX_INERTIA, " kg m^2")?.unwrap_or(0.0);
     if revolute {

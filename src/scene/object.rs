@@ -14,10 +14,13 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::JointType;
 
 use super::reader::Section;
-use super::{Mechanism, MechanismKind, ObjectLink, check_handle_radius, magnitude, range_problem, read_range};
+use super::{
+    MASS_RANGE, Mechanism, MechanismKind, ObjectLink, check_handle_radius, magnitude, range_problem, read_range,
+};
 use crate::error::InputError;
-use crate::robot::PackagePath;
-use crate::robot::urdf::{MeshSource, all_finite, combine, link_inertial, pose, visual_shapes};
+use crate::robot::{PackagePath, plain_path};
+use crate::error::shown;
+use crate::robot::urdf::{MeshSource, all_finite, check_values, combine, link_inertial, pose, visual_shapes};
 use crate::robot::{Inertial, rotation_from_rpy};
 
 /// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
@@ -38,7 +41,7 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     if file.trim().is_empty() {
         return Err(s.error("urdf", "must name a file"));
     }
-    let path = scene.parent().unwrap_or(Path::new("")).join(&file);
+    let path = plain_path(&file, scene.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
     let joint_name = s.required("joint", s.string("joint")?)?;
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
     let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
@@ -48,6 +51,7 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     let urdf = read_urdf(&path).map_err(|reason| s.error("urdf", reason))?;
     let file = path.display().to_string();
     let in_urdf = |reason: String| s.error("urdf", format!("{file}: {reason}"));
+    check_values(&urdf).map_err(in_urdf)?;
     let tree = Tree::new(&urdf).map_err(in_urdf)?;
     let object = Object {
         s,
@@ -80,6 +84,13 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
             "the links it moves ({moving_names}) have no mass; give them an <inertial>"
         )));
     }
+    if inertial.mass > MASS_RANGE.1 {
+        return Err(object.joint_error(format!(
+            "the links it moves ({moving_names}) weigh {} kg together, more than {} kg",
+            shown(inertial.mass),
+            shown(MASS_RANGE.1)
+        )));
+    }
     let handle_link = handle_link.unwrap_or_else(|| joint.child.link.clone());
     let Some(handle_frame) = poses.get(handle_link.as_str()) else {
         return Err(s.error("handle_link", format!("{file}: no <link name=\"{handle_link}\">")));
@@ -92,7 +103,8 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
             ),
         ));
     }
-    let dynamics = object.dynamics()?;
+    // In range: see check_values.
+    let dynamics = joint.dynamics.clone().unwrap_or_default();
     let mut mechanism = Mechanism {
         kind: if revolute {
             MechanismKind::Revolute {
@@ -114,6 +126,7 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
         latch: None,
         play: 0.0,
         links: object_links(&urdf, &path, &moving, &poses).map_err(in_urdf)?,
+        urdf: Some(path.clone()),
     };
     if revolute {
         check_handle_radius(s, &mechanism)?;
@@ -193,23 +206,18 @@ impl Object<'_> {
         let range = if flipped { [-upper, -lower] } else { [lower, upper] };
         match range_problem(range, revolute) {
             Some(reason) => Err(self.joint_error(format!(
-                "<limit lower=\"{lower}\" upper=\"{upper}\">, as travel from the closed position 0 (opening positive) {range:?}: {reason}; or set mechanism.range"
+                "<limit lower=\"{}\" upper=\"{}\">, as travel from the closed position 0 (opening positive) [{}, {}]: \
+                 {reason}; or set mechanism.range",
+                shown(lower),
+                shown(upper),
+                shown(range[0]),
+                shown(range[1])
             ))),
             None => Ok((axis, range)),
         }
     }
 
-    /// The joint's `<dynamics>` (none: no friction or damping).
-    fn dynamics(&self) -> Result<urdf_rs::Dynamics, InputError> {
-        let dynamics = self.joint.dynamics.clone().unwrap_or_default();
-        let (damping, friction) = (dynamics.damping, dynamics.friction);
-        if !all_finite(&[damping, friction]) || damping < 0.0 || friction < 0.0 {
-            return Err(self.joint_error(format!(
-                "<dynamics damping=\"{damping}\" friction=\"{friction}\">: must be finite and not negative"
-            )));
-        }
-        Ok(dynamics)
-    }
+
 }
 
 /// Reads and parses an object URDF of at most [`MAX_OBJECT_URDF_BYTES`].
@@ -299,10 +307,6 @@ impl<'a> Tree<'a> {
                     "{element} <axis xyz=\"{:?}\"> is not a direction",
                     *joint.axis.xyz
                 ));
-            }
-            let limit = &joint.limit;
-            if movable && !all_finite(&[limit.lower, limit.upper]) {
-                return Err(format!("{element} <limit> is not finite"));
             }
         }
         let roots: Vec<&str> = urdf

@@ -5,6 +5,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use toml::{Table, Value};
 
+pub use crate::error::shown;
 use crate::error::InputError;
 
 /// One table of a scene file, read key by key.
@@ -40,16 +41,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
         }
     }
     row[b.len()]
-}
-
-/// A number for a message: as written for ordinary magnitudes, in exponent form
-/// for tiny and huge ones (`1e308`, not 309 digits).
-pub fn shown(x: f64) -> String {
-    if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
 }
 
 /// Joins a table prefix and a key into a dotted key.
@@ -198,14 +189,19 @@ impl<'a> Section<'a> {
         }
     }
 
-    /// A whole number from 0 to `upper` (integers, or numbers without a fraction).
+    /// A whole number from 0 to `upper`: an integer, read exactly, or a number without
+    /// a fraction.
     pub fn whole(&self, key: &str, upper: u64) -> Result<Option<u64>, InputError> {
-        match self.number(key)? {
-            Some(x) if x.fract() != 0.0 || !(0.0..=upper as f64).contains(&x) => Err(self.error(
-                key,
-                format!("must be a whole number from 0 to {upper}, not {}", shown(x)),
-            )),
-            other => Ok(other.map(|x| x as u64)),
+        let refused = |x: String| self.error(key, format!("must be a whole number from 0 to {upper}, not {x}"));
+        match self.table.get(key) {
+            Some(Value::Integer(i)) => match u64::try_from(*i) {
+                Ok(n) if n <= upper => Ok(Some(n)),
+                _ => Err(refused(i.to_string())),
+            },
+            _ => match self.number(key)? {
+                Some(x) if x.fract() != 0.0 || !(0.0..=upper as f64).contains(&x) => Err(refused(shown(x))),
+                other => Ok(other.map(|x| x as u64)),
+            },
         }
     }
 

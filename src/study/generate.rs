@@ -7,6 +7,7 @@
 //! distribution is in the README; each file's header comment names its draws.
 //! Scene i depends only on the seed, i and the classes, not on the count.
 
+use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -21,7 +22,7 @@ use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::AnySetup;
 use crate::study::batch::StudyError;
-use crate::study::store::{StagedDir, write_text};
+use crate::study::store::{OutputListing, StagedDir, write_text};
 
 /// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
 pub const GENERATE_MANIFEST: &str = "generate.json";
@@ -64,6 +65,18 @@ pub struct GenerateManifest {
     pub files: Vec<String>,
     /// Placements drawn per scene, in file order.
     pub placements: Vec<usize>,
+}
+
+impl OutputListing for GenerateManifest {
+    const LISTING: &'static str = GENERATE_MANIFEST;
+    const WRITER: &'static str = "generate";
+    fn listed_files(text: &str) -> Result<BTreeSet<PathBuf>, String> {
+        let manifest: GenerateManifest = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        Ok(std::iter::once(GENERATE_MANIFEST.to_string())
+            .chain(manifest.files)
+            .map(PathBuf::from)
+            .collect())
+    }
 }
 
 /// SplitMix64: a small generator with good statistics; one stream per scene.
@@ -503,7 +516,7 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
         return Err(InputError::new(out, "--count", format!("{} is not from 1 to {MAX_COUNT}", args.count)).into());
     }
     let kinds = parse_kinds(out, args.kinds.as_deref())?;
-    let staged = StagedDir::create(out, "--out", GENERATE_MANIFEST)?;
+    let staged = StagedDir::create::<GenerateManifest>(out, "--out")?;
     let width = (args.count - 1).to_string().len().max(4);
     let names: Vec<String> = (0..args.count)
         .map(|i| format!("{i:0width$}-{}.toml", kinds[i % kinds.len()]))

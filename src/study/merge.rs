@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::commands::EXIT_OPENED;
 use crate::error::InputError;
-use crate::files::same_file;
+use crate::files::{is_within, same_file};
 use crate::study::batch::StudyError;
 use crate::study::plan::Shard;
 use crate::study::store::{
@@ -61,18 +61,27 @@ fn merge<M: StudyManifest>(args: &MergeArgs) -> Result<StudyDir<M>, StudyError> 
     }
     check_coverage(&shards)?;
     let out = args.out.clone().unwrap_or_else(|| first.manifest.default_merge_out());
-    if let Some(shard) = shards.iter().find(|shard| same_file(&out, &shard.path)) {
+    for shard in &shards {
+        let clash = if same_file(&out, &shard.path) {
+            "is"
+        } else if is_within(&out, &shard.path) {
+            "lies inside"
+        } else if is_within(&shard.path, &out) {
+            "holds"
+        } else {
+            continue;
+        };
         return Err(InputError::new(
             &out,
             "--out",
             format!(
-                "is the input shard {}; merge into another directory",
+                "{clash} the input shard {}; merge into a directory apart from the shards",
                 shard.path.display()
             ),
         )
         .into());
     }
-    let staged = StagedDir::create(&out, "--out", M::FILE)?;
+    let staged = StagedDir::create::<M>(&out, "--out")?;
     let cannot_write = |e: std::io::Error| StudyError::cannot_write(&out, &e);
     if M::HAS_SERIES {
         std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;

@@ -11,7 +11,9 @@ use crate::scene::{FIXED_ESTIMATOR, VELOCITY_FILTER_ESTIMATOR, is_linked_sweep_k
 use crate::study::claims::{CLAIMS, Force};
 use crate::study::plan::cell;
 use crate::study::plot::{self, Curve, Figure, Panel};
-use crate::study::store::{RunRecord, SeriesRow, SweepDir, read_series, write_text};
+use crate::files::same_file;
+use crate::study::generate::GENERATE_MANIFEST;
+use crate::study::store::{MANIFEST, RunRecord, SUITE_MANIFEST, SeriesRow, SweepDir, read_series, write_text};
 use crate::study::table::{Align, Table, markdown_text};
 
 /// The report's markdown file, beside the figures.
@@ -50,8 +52,43 @@ fn open_ablation(text: &str) -> Result<Ablation, InputError> {
         })?;
     Ok(Ablation {
         label: label.trim().to_string(),
-        records: SweepDir::open(Path::new(dir))?.records,
+        records: open_sweep(Path::new(dir))?.records,
     })
+}
+
+/// Opens a sweep directory; a suite's is refused saying so.
+fn open_sweep(dir: &Path) -> Result<SweepDir, InputError> {
+    if dir.join(SUITE_MANIFEST).is_file() {
+        return Err(InputError::new(
+            dir,
+            SUITE_MANIFEST,
+            "is a directory written by `mechlab suite`; `mechlab report` compares the strategies of a sweep: give \
+             a directory written by `mechlab sweep` (or `mechlab merge` of its shards)",
+        ));
+    }
+    SweepDir::open(dir)
+}
+
+/// Refuses an `--out` that holds another study (a sweep, suite or generated folder
+/// other than the one reported on): the report's files would be mixed into it.
+fn check_out(out: &Path, dir: &Path) -> Result<(), InputError> {
+    if same_file(out, dir) {
+        return Ok(());
+    }
+    match [MANIFEST, SUITE_MANIFEST, GENERATE_MANIFEST]
+        .iter()
+        .find(|m| out.join(m).exists())
+    {
+        Some(manifest) => Err(InputError::new(
+            out,
+            "--out",
+            format!(
+                "holds another study ({manifest}); the report goes into the sweep directory itself or a folder of \
+                 its own"
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The paper's RMS of ||f_perp|| over its runs (section IV).
@@ -120,20 +157,28 @@ pub fn pool<'a>(records: impl IntoIterator<Item = &'a RunRecord>) -> Option<Pool
 
 /// `mechlab report`: returns the exit code.
 pub fn report_command(args: &ReportArgs) -> i32 {
-    let dir = match SweepDir::open(&args.dir) {
+    let dir = match open_sweep(&args.dir) {
         Ok(dir) => dir,
         Err(e) => return report_input_error(&e),
     };
-    let ablations = match args
-        .ablations
-        .iter()
-        .map(|a| open_ablation(a))
-        .collect::<Result<Vec<_>, _>>()
-    {
-        Ok(ablations) => ablations,
-        Err(e) => return report_input_error(&e),
-    };
+    let mut ablations: Vec<Ablation> = Vec::new();
+    for text in &args.ablations {
+        match open_ablation(text) {
+            Ok(ablation) if ablations.iter().any(|a| a.label == ablation.label) => {
+                return report_input_error(&InputError::new(
+                    Path::new(text),
+                    "--ablation",
+                    format!("the label \"{}\" is given more than once", ablation.label),
+                ));
+            }
+            Ok(ablation) => ablations.push(ablation),
+            Err(e) => return report_input_error(&e),
+        }
+    }
     let out = args.out.clone().unwrap_or_else(|| dir.path.clone());
+    if let Err(e) = check_out(&out, &dir.path) {
+        return report_input_error(&e);
+    }
     if let Err(e) = std::fs::create_dir_all(&out) {
         return report_input_error(&InputError::new(&out, "--out", format!("cannot create: {e}")));
     }
@@ -525,6 +570,14 @@ enum NotDrawn {
     Missing(String),
     /// Its series or its file could not be read or written.
     Failed(InputError),
+}
+
+/// Every file `report` may write into its output folder.
+pub fn report_files() -> Vec<String> {
+    let figures = [FIXED_ESTIMATOR, VELOCITY_FILTER_ESTIMATOR]
+        .into_iter()
+        .flat_map(|estimator| FIGURES.iter().map(move |spec| figure_file(spec, estimator)));
+    std::iter::once(REPORT.to_string()).chain(figures).collect()
 }
 
 fn figure_file(spec: &FigureSpec, estimator: &str) -> String {

@@ -4,6 +4,7 @@
 //! benchmarks build a directory under a temporary name and move it into place when
 //! complete; single files are written to a temporary name and renamed.
 
+use std::collections::BTreeSet;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -13,7 +14,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
-use crate::files::{remove_stale_staging, staging_path};
+use crate::files::staging_path;
 use crate::run::{Observer, Outcome, StepSample, Summary};
 use crate::scene::{Scene, estimator_name};
 use crate::sim::World;
@@ -679,38 +680,225 @@ pub fn read_series(dir: &Path, run: usize) -> Result<Vec<SeriesRow>, InputError>
         .map_err(problem)
 }
 
+/// What a command's output directory holds, as its manifest lists it: a directory
+/// is replaced only when its manifest is this command's and lists all it holds.
+pub trait OutputListing {
+    /// The manifest's file name.
+    const LISTING: &'static str;
+    /// The command that writes such directories, for messages.
+    const WRITER: &'static str;
+    /// The files (relative to the directory, the manifest included) that the
+    /// manifest `text` lists, or why it is not this command's manifest.
+    fn listed_files(text: &str) -> Result<BTreeSet<PathBuf>, String>;
+}
+
+/// The files of a study directory: manifest, results and (a sweep's) series,
+/// and the report `mechlab report` writes into it.
+fn study_files<M: StudyManifest>(text: &str) -> Result<BTreeSet<PathBuf>, String> {
+    let manifest: M = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let mut files: BTreeSet<PathBuf> = [M::FILE, RESULTS].iter().map(PathBuf::from).collect();
+    if M::HAS_SERIES {
+        files.extend(manifest.digests().iter().map(|d| series_path(Path::new(""), d.run)));
+        files.extend(crate::study::report::report_files().into_iter().map(PathBuf::from));
+    }
+    Ok(files)
+}
+
+impl<M: StudyManifest> OutputListing for M {
+    const LISTING: &'static str = M::FILE;
+    const WRITER: &'static str = M::COMMAND;
+    fn listed_files(text: &str) -> Result<BTreeSet<PathBuf>, String> {
+        study_files::<M>(text)
+    }
+}
+
+/// Every entry under `dir` (files, links and folders), relative to it, folders after their contents.
+fn entries(dir: &Path) -> std::io::Result<Vec<(PathBuf, bool)>> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let name = PathBuf::from(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            found.extend(entries(&entry.path())?.into_iter().map(|(p, d)| (name.join(p), d)));
+            found.push((name, true));
+        } else {
+            found.push((name, false));
+        }
+    }
+    Ok(found)
+}
+
+/// The entries of `dir` that `listed` does not account for: files not listed,
+/// folders that hold no listed file.
+fn foreign(dir: &Path, listed: &BTreeSet<PathBuf>) -> std::io::Result<Vec<PathBuf>> {
+    Ok(entries(dir)?
+        .into_iter()
+        .filter(|(path, folder)| {
+            if *folder {
+                !listed.iter().any(|file| file.starts_with(path))
+            } else {
+                !listed.contains(path)
+            }
+        })
+        .map(|(path, _)| path)
+        .collect())
+}
+
+/// Removes the files of `dir` that `listed` names, then its folders that are left
+/// empty: what another process added stays. Whether `dir` is gone.
+fn remove_listed(dir: &Path, listed: &BTreeSet<PathBuf>) -> std::io::Result<bool> {
+    for (path, folder) in entries(dir)? {
+        if folder {
+            let _ = std::fs::remove_dir(dir.join(path));
+        } else if listed.contains(&path) {
+            std::fs::remove_file(dir.join(path))?;
+        }
+    }
+    Ok(std::fs::remove_dir(dir).is_ok())
+}
+
+/// The files an earlier output at `dir` lists, or why it is not one to replace.
+fn earlier_output<L: OutputListing>(dir: &Path) -> Result<BTreeSet<PathBuf>, String> {
+    let manifest = dir.join(L::LISTING);
+    if !manifest.is_file() {
+        return Err(format!(
+            "exists and is not an earlier output of this command (no {}); choose another directory",
+            L::LISTING
+        ));
+    }
+    let text = crate::files::read_capped(&manifest, crate::files::MAX_SCENE_BYTES << 4).map_err(|e| {
+        format!(
+            "exists and its {} cannot be read ({e}); choose another directory",
+            L::LISTING
+        )
+    })?;
+    L::listed_files(&text).map_err(|e| {
+        format!(
+            "exists and its {} is not a manifest of `mechlab {}` ({e}); choose another directory",
+            L::LISTING,
+            L::WRITER
+        )
+    })
+}
+
+/// At most this many unexpected files are named in a refusal.
+const FOREIGN_SHOWN: usize = 5;
+
+/// A folder opened to hold an exclusive lock on it (released when dropped or
+/// when the process ends, however it ends).
+fn lock_folder(dir: &Path, wait: bool) -> std::io::Result<Option<File>> {
+    let folder = File::open(dir)?;
+    if wait {
+        folder.lock()?;
+        return Ok(Some(folder));
+    }
+    match folder.try_lock() {
+        Ok(()) => Ok(Some(folder)),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+        Err(std::fs::TryLockError::Error(e)) => Err(e),
+    }
+}
+
 /// A study directory being written under a temporary name beside its target.
-/// Dropped without [`StagedDir::commit`], it leaves nothing behind.
+/// Dropped without [`StagedDir::commit`], it leaves nothing behind. The staging
+/// folder is locked while it lives: a second process that stages the same
+/// target meanwhile is refused, and a staging folder nobody locks is stale.
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
+    /// The files the earlier output at `target` lists, if there is one (a commit removes those only).
+    replaced: BTreeSet<PathBuf>,
+    /// The lock on the staging folder.
+    _lock: File,
     committed: bool,
 }
 
 impl StagedDir {
     /// Starts writing `target`, which must be absent, empty or an earlier output
-    /// of the same command, recognised by its file `marker` (the commit replaces
-    /// it). `flag` names the option it came from.
-    pub fn create(target: &Path, flag: &str, marker: &str) -> Result<StagedDir, InputError> {
+    /// of the same command (its manifest, `L::LISTING`, lists everything in it; the
+    /// commit replaces it). `flag` names the option it came from.
+    pub fn create<L: OutputListing>(target: &Path, flag: &str) -> Result<StagedDir, InputError> {
         let error = |reason: String| InputError::new(target, flag, reason);
-        target
+        let name = target
             .file_name()
             .ok_or_else(|| error("must name a directory (not `.`, `..` or `/`)".to_string()))?;
-        if target.exists() {
-            let entries = std::fs::read_dir(target)
-                .map_err(|e| error(format!("exists and cannot be listed as a directory: {e}")))?;
-            if entries.count() > 0 && !target.join(marker).is_file() {
-                return Err(error(format!(
-                    "exists and is not an earlier output of this command (no {marker}); choose another directory"
-                )));
+        let mut replaced = BTreeSet::new();
+        if let Ok(meta) = target.symlink_metadata() {
+            if !meta.is_dir() {
+                return Err(error("exists and is not a directory; choose another directory".into()));
+            }
+            let listing = entries(target).map_err(|e| error(format!("exists and cannot be listed: {e}")))?;
+            if !listing.is_empty() {
+                replaced = earlier_output::<L>(target).map_err(error)?;
+                let unknown = foreign(target, &replaced).map_err(|e| error(format!("cannot be listed: {e}")))?;
+                if !unknown.is_empty() {
+                    let shown: Vec<String> = unknown
+                        .iter()
+                        .take(FOREIGN_SHOWN)
+                        .map(|p| p.display().to_string())
+                        .collect();
+                    let more = unknown.len().saturating_sub(FOREIGN_SHOWN);
+                    let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+                    return Err(error(format!(
+                        "is an earlier output of `mechlab {}` but also holds what its {} does not list: {}{more}; \
+                         move them away or choose another directory",
+                        L::WRITER,
+                        L::LISTING,
+                        shown.join(", ")
+                    )));
+                }
             }
         }
-        remove_stale_staging(target);
+        let folder = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        std::fs::create_dir_all(folder).map_err(|e| error(format!("cannot create {}: {e}", folder.display())))?;
+        // One process at a time looks at and adds staging folders beside the target.
+        let _claim = lock_folder(folder, true).map_err(|e| error(format!("cannot lock {}: {e}", folder.display())))?;
+        let prefix = format!(".{}.", name.to_string_lossy());
+        let siblings = std::fs::read_dir(folder).map_err(|e| error(format!("cannot list {}: {e}", folder.display())))?;
+        for entry in siblings.flatten() {
+            let file = entry.file_name().to_string_lossy().into_owned();
+            let Some(what) = file.strip_prefix(&prefix) else {
+                continue;
+            };
+            let path = entry.path();
+            if !entry.file_type().is_ok_and(|t| t.is_dir()) {
+                continue;
+            }
+            if what.starts_with("partial-") {
+                match lock_folder(&path, false) {
+                    Ok(None) => {
+                        return Err(error(format!(
+                            "another mechlab process is writing it now (into {}); wait for it to finish or choose \
+                             another directory",
+                            path.display()
+                        )));
+                    }
+                    Ok(Some(stale)) => {
+                        drop(stale);
+                        let _ = std::fs::remove_dir_all(&path);
+                    }
+                    Err(_) => {}
+                }
+            } else if what.starts_with("old-")
+                && let Ok(listed) = earlier_output::<L>(&path)
+            {
+                let _ = remove_listed(&path, &listed);
+            }
+        }
         let staging = staging_path(target, "partial");
-        std::fs::create_dir_all(&staging).map_err(|e| error(format!("cannot create {}: {e}", staging.display())))?;
+        std::fs::create_dir(&staging).map_err(|e| error(format!("cannot create {}: {e}", staging.display())))?;
+        let lock = lock_folder(&staging, false)
+            .ok()
+            .flatten()
+            .ok_or_else(|| error(format!("cannot lock {}", staging.display())))?;
         Ok(StagedDir {
             target: target.to_path_buf(),
             staging,
+            replaced,
+            _lock: lock,
             committed: false,
         })
     }
@@ -725,7 +913,8 @@ impl StagedDir {
         &self.target
     }
 
-    /// Moves the contents into place, replacing an earlier output there.
+    /// Moves the contents into place, replacing an earlier output there (its
+    /// listed files; anything added to it since stays in `.<name>.old-<pid>`).
     pub fn commit(mut self) -> std::io::Result<()> {
         let old = staging_path(&self.target, "old");
         let replacing = self.target.exists();
@@ -740,8 +929,12 @@ impl StagedDir {
             return Err(e);
         }
         self.committed = true;
-        if replacing {
-            std::fs::remove_dir_all(&old)?;
+        if replacing && !remove_listed(&old, &self.replaced)? {
+            eprintln!(
+                "note: {} held files added while this command ran; they are kept in {}",
+                self.target.display(),
+                old.display()
+            );
         }
         Ok(())
     }

@@ -10,13 +10,14 @@ use rayon::prelude::*;
 
 use crate::commands::{EXIT_INPUT, emit, interrupt_flag, interrupted_exit_code, parse_overrides, report_input_error};
 use crate::error::InputError;
+use crate::files::regular_file_problem;
 use crate::run::{NoObserver, Outcome, run};
 use crate::scene::{MechanismKind, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
 use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
 use crate::study::report::pool;
 use crate::study::store::{
-    FinishedRun, RESULTS, RunFacts, RunRecord, SUITE_MANIFEST, StagedDir, StudyManifest, SuiteDir, SuiteManifest,
+    FinishedRun, RESULTS, RunFacts, RunRecord, StagedDir, StudyManifest, SuiteDir, SuiteManifest,
     SuiteScene, checksum, default_dir,
 };
 use crate::study::table::{Align, Table};
@@ -35,6 +36,9 @@ pub struct SuiteArgs {
     /// `--shard K/N`
     pub shard: Option<String>,
 }
+
+/// What an error in the options of `suite` (not in one of its scenes) names as its file.
+const COMMAND_LINE: &str = "command line";
 
 /// At most this many invalid scenes are reported one by one.
 const ERRORS_SHOWN: usize = 20;
@@ -56,7 +60,7 @@ pub fn suite_command(args: &SuiteArgs) -> i32 {
         Err(e) => return report_input_error(&e),
     };
     let first = files[0].clone();
-    let shard = match parse_shard(&first, args.shard.as_deref(), files.len()) {
+    let shard = match parse_shard(Path::new(COMMAND_LINE), args.shard.as_deref(), files.len()) {
         Ok(shard) => shard,
         Err(e) => return report_input_error(&e),
     };
@@ -130,7 +134,7 @@ pub fn suite_command(args: &SuiteArgs) -> i32 {
         .out
         .clone()
         .unwrap_or_else(|| default_dir(SuiteManifest::COMMAND, &manifest.name, shard));
-    let staged = match StagedDir::create(&out, "--out", SUITE_MANIFEST) {
+    let staged = match StagedDir::create::<SuiteManifest>(&out, "--out") {
         Ok(staged) => staged,
         Err(e) => return report_input_error(&e),
     };
@@ -171,8 +175,18 @@ fn scene_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
                 .map_err(|e| InputError::new(input, "file", format!("cannot list the folder: {e}")))?;
             let mut found: Vec<PathBuf> = listing
                 .filter_map(|entry| entry.ok().map(|e| e.path()))
-                .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "toml"))
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
                 .collect();
+            if let Some((path, reason)) = found
+                .iter()
+                .find_map(|p| regular_file_problem(p).map(|reason| (p, reason)))
+            {
+                return Err(InputError::new(
+                    path,
+                    "file",
+                    format!("{reason}: a *.toml entry of the folder must be a scene file"),
+                ));
+            }
             if found.is_empty() {
                 return Err(InputError::new(
                     input,

@@ -15,7 +15,7 @@ use crate::setup::AnySetup;
 use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
 use crate::study::plan::{Axis, MAX_RUNS, Product, cell, describe_point};
 use crate::study::store::{
-    FinishedRun, MANIFEST, Manifest, RESULTS, RunFacts, SeriesWriter, StagedDir, StudyManifest, SweepDir, default_dir,
+    FinishedRun, Manifest, RESULTS, RunFacts, SeriesWriter, StagedDir, StudyManifest, SweepDir, default_dir,
 };
 use crate::study::table::{Align, Table};
 use crate::with_setup;
@@ -63,7 +63,7 @@ pub fn sweep_command(args: &SweepArgs) -> i32 {
         .out
         .clone()
         .unwrap_or_else(|| default_dir(Manifest::COMMAND, &plan.manifest.scene_name, plan.manifest.shard));
-    let staged = match StagedDir::create(&out, "--out", MANIFEST) {
+    let staged = match StagedDir::create::<Manifest>(&out, "--out") {
         Ok(staged) => staged,
         Err(e) => return report_input_error(&e),
     };
