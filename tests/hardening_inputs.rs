@@ -783,15 +783,17 @@ fn a_finger_tool_point_is_an_error_on_tcp_link() {
 /// or hostile (lying counts, truncation, NaN, infinities, huge and tiny values).
 fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
     const VALUES: [&str; 10] = ["0.05", "-0.03", "0.0", "nan", "inf", "-inf", "3e38", "1e-40", "1e30", "0.02"];
+    // Half the files are honest: their values ordinary, their counts true, complete.
+    let hostile = rng.uniform() < 0.5;
     let value = |rng: &mut Lcg| -> String {
-        if rng.uniform() < 0.7 {
+        if !hostile || rng.uniform() < 0.8 {
             format!("{:.4}", 0.05 * rng.symmetric())
         } else {
             VALUES[(rng.uniform() * VALUES.len() as f64) as usize].to_string()
         }
     };
     let truncate = |rng: &mut Lcg, mut bytes: Vec<u8>| {
-        if rng.uniform() < 0.2 {
+        if hostile && rng.uniform() < 0.3 {
             bytes.truncate((rng.uniform() * bytes.len() as f64) as usize);
         }
         bytes
@@ -810,8 +812,8 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
             ("r.stl".into(), truncate(rng, text.into_bytes()))
         }
         1 => {
-            let held = (rng.uniform() * 6.0) as usize;
-            let declared = match (rng.uniform() * 4.0) as u32 {
+            let held = 1 + (rng.uniform() * 6.0) as usize;
+            let declared = match (rng.uniform() * if hostile { 4.0 } else { 1.0 }) as u32 {
                 0 => held as u32,
                 1 => held as u32 + 1,
                 2 => u32::MAX,
@@ -829,11 +831,14 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
                 text += &format!("v {} {} {}\n", value(rng), value(rng), value(rng));
             }
             for _ in 0..1 + (rng.uniform() * 4.0) as usize {
-                let mut index = || match (rng.uniform() * 8.0) as u32 {
-                    0 => "0".to_string(),
-                    1 => "-1".to_string(),
-                    2 => "4000000000".to_string(),
-                    _ => (1 + (rng.uniform() * vertices as f64) as usize).to_string(),
+                let mut index = || {
+                    let draw = if hostile { (rng.uniform() * 8.0) as u32 } else { 3 };
+                    match draw {
+                        0 => "0".to_string(),
+                        1 => "-1".to_string(),
+                        2 => "4000000000".to_string(),
+                        _ => (1 + (rng.uniform() * vertices as f64) as usize).to_string(),
+                    }
                 };
                 text += &format!("f {} {} {}\n", index(), index(), index());
             }
@@ -842,12 +847,12 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
         _ => {
             let positions: Vec<String> = (0..12).map(|_| value(rng)).collect();
             let lie = |rng: &mut Lcg, honest: u64| match (rng.uniform() * 5.0) as u32 {
-                0 => 4_000_000_000,
-                1 => honest + 1,
-                2 => 0,
+                0 if hostile => 4_000_000_000,
+                1 if hostile => honest + 1,
+                2 if hostile => 0,
                 _ => honest,
             };
-            let offsets: Vec<u64> = if rng.uniform() < 0.2 { vec![0, 3_000_000_000] } else { vec![0] };
+            let offsets: Vec<u64> = if hostile && rng.uniform() < 0.3 { vec![0, 3_000_000_000] } else { vec![0] };
             let array = lie(rng, 12);
             let triangles = lie(rng, 4);
             let text = collada(&positions.join(" "), array, triangles, &offsets, TETRAHEDRON_INDICES);
@@ -861,7 +866,7 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
 /// URDF key) within a bounded time and address space, never aborts.
 #[test]
 fn random_and_hostile_meshes_through_check_exit_0_or_2_with_one_line() {
-    const CASES: usize = 24;
+    const CASES: usize = 32;
     const SCALES: [&str; 8] = ["1 1 1", "0.5 0.5 0.5", "-1 2 1", "1e-50 1 1", "1e39 1 1", "1e-30 1e-30 1e-30", "10 10 10", "0 1 1"];
     let dir = scratch("mesh-property");
     let mut rng = Lcg(20);
@@ -871,7 +876,12 @@ fn random_and_hostile_meshes_through_check_exit_0_or_2_with_one_line() {
         std::fs::create_dir_all(&folder).unwrap();
         let (name, bytes) = random_mesh(&mut rng, case);
         std::fs::write(folder.join(&name), bytes).unwrap();
-        let scale = SCALES[(rng.uniform() * SCALES.len() as f64) as usize];
+        // The first three scales are ordinary, drawn half the time.
+        let scale = if rng.uniform() < 0.5 {
+            SCALES[(rng.uniform() * 3.0) as usize]
+        } else {
+            SCALES[(rng.uniform() * SCALES.len() as f64) as usize]
+        };
         let mesh = format!("filename=\"{name}\" scale=\"{scale}\"");
         scenes.push((arm_scene(&folder, |u| arm_with_mesh(u, &mesh)), "robot.urdf"));
         scenes.push((
@@ -912,17 +922,24 @@ fn random_and_hostile_meshes_through_check_exit_0_or_2_with_one_line() {
 /// opens sooner than a lighter one at the same pull.
 #[test]
 fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
-    const MASSES: [&str; 8] = ["1e-30", "0.001", "0.5", "3.565", "20", "1e4", "1e30", "1e39"];
-    const MOMENTS: [&str; 6] = ["1e-20", "1e-6", "0.05", "10", "1e30", "1e39"];
-    const UPPERS: [&str; 5] = ["0.35", "0.005", "150", "1e39", "-0.2"];
+    // Each list: the ordinary values first (`ORDINARY` of them), then the extreme ones.
+    const MASSES: [&str; 8] = ["0.5", "3.565", "20", "1e-30", "0.001", "1e4", "1e30", "1e39"];
+    const MOMENTS: [&str; 6] = ["0.05", "0.002", "1e-20", "10", "1e30", "1e39"];
+    const UPPERS: [&str; 5] = ["0.35", "0.1", "150", "1e39", "-0.2"];
     const FRICTIONS: [&str; 6] = ["0", "2", "20", "1e7", "1e39", "-1"];
+    const ORDINARY: usize = 2;
     let dir = scratch("object-property");
     let mut rng = Lcg(7);
-    let mut pick = |options: &[&'static str]| options[(rng.uniform() * options.len() as f64) as usize];
+    // An ordinary value two times in three, else any.
+    let mut pick = |options: &[&'static str]| {
+        let among = if rng.uniform() < 0.67 { ORDINARY } else { options.len() };
+        options[(rng.uniform() * among as f64) as usize]
+    };
     let elements = ["<mass", "<inertia", "<inertial>", "<limit", "<dynamics", "<joint name=\"drawer_top_joint\">"];
-    let (mut refused_count, mut compared) = (0, 0);
+    const CASES: usize = 24;
+    let (mut refused_count, mut compared, mut both_opened) = (0, 0, 0);
     let started = Instant::now();
-    for case in 0..12 {
+    for case in 0..CASES {
         let mass = pick(&MASSES);
         let moment = pick(&MOMENTS);
         let upper = pick(&UPPERS);
@@ -951,7 +968,7 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
             })
         };
         // A short pull to a small opening.
-        let overrides: Vec<Override> = ["sim.duration=4.0", "stop.opening=0.004", "controller.kappa=20"]
+        let overrides: Vec<Override> = ["sim.duration=3.0", "stop.opening=0.01", "controller.kappa=20"]
             .iter()
             .map(|o| Override::parse(o).unwrap())
             .collect();
@@ -990,12 +1007,17 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
                 t_heavy >= t_light - 0.002,
                 "{mass} kg opened in {t_light} s, {heavier} kg in {t_heavy} s"
             );
+            both_opened += 1;
         }
         compared += 1;
     }
     eprintln!(
-        "12 object URDFs: {refused_count} refused, {compared} compared with a drawer 8 times heavier, in {:?}",
+        "{CASES} object URDFs: {refused_count} refused, {compared} compared with a drawer 8 times heavier \
+         ({both_opened} pairs both opened), in {:?}",
         started.elapsed()
     );
-    assert!(refused_count > 0 && compared > 0, "{refused_count} refused, {compared} compared");
+    assert!(
+        refused_count > 0 && both_opened > 0,
+        "{refused_count} refused, {both_opened} pairs both opened"
+    );
 }
