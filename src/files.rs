@@ -72,7 +72,10 @@ pub fn regular_file_problem(path: &Path) -> Option<String> {
         Err(e) => Some(match std::fs::symlink_metadata(path) {
             Ok(link) if link.file_type().is_symlink() => match std::fs::read_link(path) {
                 Ok(to) if e.kind() == io::ErrorKind::NotFound => {
-                    format!("is a dangling symbolic link (to {}, which does not exist)", to.display())
+                    format!(
+                        "is a dangling symbolic link (to {}, which does not exist)",
+                        to.display()
+                    )
                 }
                 _ if e.raw_os_error() == Some(nix::libc::ELOOP) => "is a loop of symbolic links".to_string(),
                 _ => format!("cannot be followed: {e}"),
@@ -122,12 +125,20 @@ pub fn remove_stale_staging(target: &Path) {
     }
 }
 
-/// Whether a process with this id runs (or exists under another user).
-fn process_exists(pid: i32) -> bool {
+/// Whether a process with this id runs (or exists under another user); one that
+/// has ended but is not yet reaped by its parent (a zombie) does not.
+pub fn process_exists(pid: i32) -> bool {
     use nix::errno::Errno;
     use nix::sys::signal::kill;
     use nix::unistd::Pid;
-    pid > 0 && !matches!(kill(Pid::from_raw(pid), None), Err(Errno::ESRCH))
+    let zombie = || {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+            stat.rsplit(')')
+                .next()
+                .is_some_and(|rest| rest.trim_start().starts_with('Z'))
+        })
+    };
+    pid > 0 && !matches!(kill(Pid::from_raw(pid), None), Err(Errno::ESRCH)) && !zombie()
 }
 
 /// An output file being written. A regular file (or a new one) is written under a

@@ -92,7 +92,12 @@ fn add_to_link(urdf: &str, link: &str, kind: &str, element: &str) -> String {
 fn arm_with_mesh(urdf: String, mesh: &str) -> String {
     let geometry = format!("<geometry><mesh {mesh}/></geometry>");
     let urdf = add_to_link(&urdf, "lwr_link_6", "visual", &format!("<visual>{geometry}</visual>"));
-    add_to_link(&urdf, "lwr_link_6", "collision", &format!("<collision>{geometry}</collision>"))
+    add_to_link(
+        &urdf,
+        "lwr_link_6",
+        "collision",
+        &format!("<collision>{geometry}</collision>"),
+    )
 }
 
 /// The bundled cabinet in `dir/cabinet.urdf` with `edit` applied, and its drawer scene using it.
@@ -109,7 +114,12 @@ fn cabinet_scene(dir: &Path, name: &str, edit: impl FnOnce(String) -> String) ->
 
 /// The cabinet with a visual `mesh` (URDF attributes) on the top drawer.
 fn cabinet_with_mesh(urdf: String, mesh: &str) -> String {
-    add_to_link(&urdf, "drawer_top", "visual", &format!("<visual><geometry><mesh {mesh}/></geometry></visual>"))
+    add_to_link(
+        &urdf,
+        "drawer_top",
+        "visual",
+        &format!("<visual><geometry><mesh {mesh}/></geometry></visual>"),
+    )
 }
 
 /// The cabinet's top drawer with `from` replaced by `to` in its link or joint.
@@ -127,7 +137,8 @@ fn edit_drawer_top(urdf: &str, from: &str, to: &str) -> String {
 }
 
 const DRAWER_MASS: &str = "<mass value=\"3.565\"/>";
-const DRAWER_INERTIA: &str = "<inertia ixx=\"0.094533\" ixy=\"0\" ixz=\"-0.011222\" iyy=\"0.127\" iyz=\"0\" izz=\"0.15415\"/>";
+const DRAWER_INERTIA: &str =
+    "<inertia ixx=\"0.094533\" ixy=\"0\" ixz=\"-0.011222\" iyy=\"0.127\" iyz=\"0\" izz=\"0.15415\"/>";
 const DRAWER_LIMIT: &str = "<limit lower=\"0\" upper=\"0.35\" effort=\"100\" velocity=\"1\"/>";
 const DRAWER_DYNAMICS: &str = "<dynamics damping=\"2\" friction=\"2\"/>";
 
@@ -222,7 +233,10 @@ fn object_urdfs_and_their_meshes_are_inputs_no_output_may_replace() {
         );
         assert_eq!(code, 2, "{flag} {target}: {stdout}{stderr}");
         assert!(
-            stderr.starts_with(&format!("error: {}: {flag}: is an input of this command ({key} ", output.display())),
+            stderr.starts_with(&format!(
+                "error: {}: {flag}: is an input of this command ({key} ",
+                output.display()
+            )),
             "{stderr}"
         );
     }
@@ -276,6 +290,34 @@ fn collada_files_whose_counts_lie_are_refused_without_aborting() {
     assert_eq!(code, 0, "{stdout}{stderr}");
 }
 
+/// Defect 2 (its class: no input may abort the process): URDF and COLLADA files whose
+/// elements nest deeper than the parsers' recursion can go are refused, not a stack overflow.
+#[test]
+fn deeply_nested_xml_is_refused_without_overflowing_the_stack() {
+    let dir = scratch("deep-xml");
+    let deep = |outer: &str, inner: &str| {
+        let n = 100_000;
+        format!(
+            "<{outer}>{}{}</{outer}>",
+            format!("<{inner}>").repeat(n),
+            format!("</{inner}>").repeat(n)
+        )
+    };
+    std::fs::write(
+        dir.join("m.dae"),
+        format!("<?xml version=\"1.0\"?>{}", deep("COLLADA", "node")),
+    )
+    .unwrap();
+    let robot = arm_scene(&dir, |u| arm_with_mesh(u, "filename=\"m.dae\""));
+    assert!(refused(&robot, "robot.urdf").contains("nest 100001 deep"));
+    let object = cabinet_scene(&dir, "object.toml", |u| cabinet_with_mesh(u, "filename=\"m.dae\""));
+    assert!(refused(&object, "mechanism.urdf").contains("nest 100001 deep"));
+    let robot = arm_scene(&dir, |_| deep("robot name=\"x\"", "link"));
+    assert!(refused(&robot, "robot.urdf").contains("is not valid URDF: its elements nest"));
+    let object = cabinet_scene(&dir, "object.toml", |_| deep("robot name=\"x\"", "a"));
+    assert!(refused(&object, "mechanism.urdf").contains("is not valid URDF: its elements nest"));
+}
+
 /// Defect 3: an object's masses, inertias, `<limit>` and `<dynamics>` (and a
 /// robot link's mass) keep the ranges of the scene keys, refused naming the element.
 #[test]
@@ -286,7 +328,10 @@ fn urdf_masses_inertias_limits_and_dynamics_keep_the_scene_ranges() {
             edit_drawer_top(&u, DRAWER_MASS, &format!("<mass value=\"{mass}\"/>"))
         });
         let line = refused(&path, "mechanism.urdf");
-        assert!(line.contains("link 'drawer_top' <inertial> <mass value="), "{mass}: {line}");
+        assert!(
+            line.contains("link 'drawer_top' <inertial> <mass value="),
+            "{mass}: {line}"
+        );
     }
     let path = cabinet_scene(&dir, "inertia.toml", |u| {
         edit_drawer_top(
@@ -296,17 +341,37 @@ fn urdf_masses_inertias_limits_and_dynamics_keep_the_scene_ranges() {
         )
     });
     let line = refused(&path, "mechanism.urdf");
-    assert!(line.contains("link 'drawer_top' <inertial>") && line.contains("principal moment"), "{line}");
+    assert!(
+        line.contains("link 'drawer_top' <inertial>") && line.contains("principal moment"),
+        "{line}"
+    );
     for (from, to, element) in [
-        (DRAWER_LIMIT, "<limit lower=\"0\" upper=\"150\" effort=\"100\" velocity=\"1\"/>", "<limit>"),
-        (DRAWER_DYNAMICS, "<dynamics damping=\"2\" friction=\"1e7\"/>", "<dynamics>"),
-        (DRAWER_DYNAMICS, "<dynamics damping=\"-1\" friction=\"2\"/>", "<dynamics>"),
+        (
+            DRAWER_LIMIT,
+            "<limit lower=\"0\" upper=\"150\" effort=\"100\" velocity=\"1\"/>",
+            "<limit>",
+        ),
+        (
+            DRAWER_DYNAMICS,
+            "<dynamics damping=\"2\" friction=\"1e7\"/>",
+            "<dynamics>",
+        ),
+        (
+            DRAWER_DYNAMICS,
+            "<dynamics damping=\"-1\" friction=\"2\"/>",
+            "<dynamics>",
+        ),
     ] {
         let path = cabinet_scene(&dir, "joint.toml", |u| edit_drawer_top(&u, from, to));
         let line = refused(&path, "mechanism.urdf");
-        assert!(line.contains(&format!("joint 'drawer_top_joint' {element}")), "{to}: {line}");
+        assert!(
+            line.contains(&format!("joint 'drawer_top_joint' {element}")),
+            "{to}: {line}"
+        );
     }
-    let robot = arm_scene(&dir, |u| u.replacen("<mass value=\"2.7\"/>", "<mass value=\"1e30\"/>", 1));
+    let robot = arm_scene(&dir, |u| {
+        u.replacen("<mass value=\"2.7\"/>", "<mass value=\"1e30\"/>", 1)
+    });
     let line = refused(&robot, "robot.urdf");
     assert!(line.contains("<inertial> <mass value=\"1e30\">"), "{line}");
 }
@@ -366,7 +431,11 @@ fn long_mimic_chains_validate_in_linear_time() {
     let count = 5000;
     let mut branch = String::new();
     for i in 0..count {
-        let parent = if i == 0 { "lwr_link_7".to_string() } else { format!("f{}", i - 1) };
+        let parent = if i == 0 {
+            "lwr_link_7".to_string()
+        } else {
+            format!("f{}", i - 1)
+        };
         let mimic = if i == 0 {
             String::new()
         } else {
@@ -392,9 +461,21 @@ fn long_mimic_chains_validate_in_linear_time() {
 fn urdf_numbers_beyond_f32_are_refused_naming_the_element() {
     let dir = scratch("urdf-f32");
     for (from, to, element) in [
-        (DRAWER_DYNAMICS, "<dynamics damping=\"2\" friction=\"1e39\"/>", "joint 'drawer_top_joint' <dynamics>"),
-        (DRAWER_LIMIT, "<limit lower=\"0\" upper=\"0.35\" effort=\"1e39\" velocity=\"1\"/>", "<limit>"),
-        (DRAWER_LIMIT, "<limit lower=\"0\" upper=\"1e39\" effort=\"100\" velocity=\"1\"/>", "<limit>"),
+        (
+            DRAWER_DYNAMICS,
+            "<dynamics damping=\"2\" friction=\"1e39\"/>",
+            "joint 'drawer_top_joint' <dynamics>",
+        ),
+        (
+            DRAWER_LIMIT,
+            "<limit lower=\"0\" upper=\"0.35\" effort=\"1e39\" velocity=\"1\"/>",
+            "<limit>",
+        ),
+        (
+            DRAWER_LIMIT,
+            "<limit lower=\"0\" upper=\"1e39\" effort=\"100\" velocity=\"1\"/>",
+            "<limit>",
+        ),
         (
             DRAWER_INERTIA,
             "<inertia ixx=\"1e30\" ixy=\"0\" ixz=\"0\" iyy=\"1e30\" iyz=\"0\" izz=\"1e30\"/>",
@@ -444,7 +525,16 @@ fn a_second_writer_of_the_same_out_is_refused() {
     let dir = scratch("two-writers");
     let long = drawer_scene(&dir, "long.toml", 40.0, "");
     let out = dir.join("out");
-    let first = spawn(&["sweep", s(&long), "--over", "controller.kappa=1,2,3,4", "--jobs", "1", "--out", s(&out)]);
+    let first = spawn(&[
+        "sweep",
+        s(&long),
+        "--over",
+        "controller.kappa=1,2,3,4",
+        "--jobs",
+        "1",
+        "--out",
+        s(&out),
+    ]);
     // Ready: its staging folder exists.
     let started = Instant::now();
     while !std::fs::read_dir(&dir)
@@ -460,10 +550,18 @@ fn a_second_writer_of_the_same_out_is_refused() {
     let first = wait_within(first, QUICK, "the first sweep");
     assert_eq!(code, 2, "{stdout}{stderr}");
     assert!(
-        stderr.starts_with(&format!("error: {}: --out: another mechlab process is writing it", out.display())),
+        stderr.starts_with(&format!(
+            "error: {}: --out: another mechlab process is writing it",
+            out.display()
+        )),
         "{stderr}"
     );
-    assert_eq!(first.status.code(), Some(143), "{}", String::from_utf8_lossy(&first.stderr));
+    assert_eq!(
+        first.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     assert!(!out.exists());
 }
 
@@ -485,8 +583,13 @@ fn mesh_paths_that_are_not_regular_files_say_what_they_are() {
     ] {
         let robot = arm_scene(&dir, |u| arm_with_mesh(u, &format!("filename=\"{file}\"")));
         let line = refused(&robot, "robot.urdf");
-        assert!(line.contains(reason) && !line.contains("no such file"), "{file}: {line}");
-        let object = cabinet_scene(&dir, "object.toml", |u| cabinet_with_mesh(u, &format!("filename=\"{file}\"")));
+        assert!(
+            line.contains(reason) && !line.contains("no such file"),
+            "{file}: {line}"
+        );
+        let object = cabinet_scene(&dir, "object.toml", |u| {
+            cabinet_with_mesh(u, &format!("filename=\"{file}\""))
+        });
         let line = refused(&object, "mechanism.urdf");
         assert!(line.contains(reason), "{file}: {line}");
     }
@@ -555,7 +658,11 @@ fn has_long_number(text: &str) -> bool {
 fn huge_and_tiny_numbers_print_in_exponent_form() {
     let dir = scratch("exponents");
     let far = arm_scene(&dir, |u| {
-        u.replacen("<origin xyz=\"0 0 0.2\" rpy=\"0 0 0\"/>", "<origin xyz=\"0 0 1e39\" rpy=\"0 0 0\"/>", 1)
+        u.replacen(
+            "<origin xyz=\"0 0 0.2\" rpy=\"0 0 0\"/>",
+            "<origin xyz=\"0 0 1e39\" rpy=\"0 0 0\"/>",
+            1,
+        )
     });
     let line = refused(&far, "robot.urdf");
     assert!(line.contains("1e39") && !has_long_number(&line), "{line}");
@@ -576,7 +683,10 @@ fn package_uris_stay_inside_their_package() {
     for (uri, reason) in [
         ("package://../outside.stl", "must be the name of a folder"),
         ("package://pkg/../../outside.stl", "leads out of the package folder"),
-        ("package://pkg/meshes/../../../outside.stl", "leads out of the package folder"),
+        (
+            "package://pkg/meshes/../../../outside.stl",
+            "leads out of the package folder",
+        ),
     ] {
         let robot = arm_scene(&dir, |u| arm_with_mesh(u, &format!("filename=\"{uri}\"")));
         let text = std::fs::read_to_string(&robot)
@@ -588,7 +698,10 @@ fn package_uris_stay_inside_their_package() {
     }
     // Inside the package `..` is fine.
     let robot = arm_scene(&dir, |u| {
-        arm_with_mesh(u, "filename=\"package://pkg/meshes/../meshes/m.stl\" scale=\"0.5 0.5 0.5\"")
+        arm_with_mesh(
+            u,
+            "filename=\"package://pkg/meshes/../meshes/m.stl\" scale=\"0.5 0.5 0.5\"",
+        )
     });
     let text = std::fs::read_to_string(&robot)
         .unwrap()
@@ -618,7 +731,9 @@ fn a_killed_generate_leaves_nothing_for_the_next() {
     child.kill().unwrap();
     // Ready: the process has died (a zombie not yet reaped, as under a shell that has not waited).
     let stat = format!("/proc/{}/stat", child.id());
-    while !std::fs::read_to_string(&stat).is_ok_and(|t| t.rsplit(')').next().is_some_and(|r| r.trim_start().starts_with('Z'))) {
+    while !std::fs::read_to_string(&stat)
+        .is_ok_and(|t| t.rsplit(')').next().is_some_and(|r| r.trim_start().starts_with('Z')))
+    {
         assert!(started.elapsed() < QUICK, "the killed generate never died");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -647,7 +762,14 @@ fn tiny_sweep(dir: &Path, name: &str) -> PathBuf {
     let tiny = drawer_scene(dir, &format!("{name}.toml"), 0.05, "");
     let out = dir.join(name);
     let (code, stdout, stderr) = mechlab_within(
-        &["sweep", s(&tiny), "--over", "controller.strategy=hierarchical,conflicting", "--out", s(&out)],
+        &[
+            "sweep",
+            s(&tiny),
+            "--over",
+            "controller.strategy=hierarchical,conflicting",
+            "--out",
+            s(&out),
+        ],
         QUICK,
     );
     assert!(code == 0 || code == 1, "{stdout}{stderr}");
@@ -662,10 +784,15 @@ fn report_refuses_repeated_labels_other_studies_and_suites() {
     let sweep = tiny_sweep(&dir, "a");
     let other = tiny_sweep(&dir, "b");
     let ablation = format!("off={}", s(&other));
-    let (code, _, stderr) =
-        mechlab_within(&["report", s(&sweep), "--ablation", &ablation, "--ablation", &ablation], QUICK);
+    let (code, _, stderr) = mechlab_within(
+        &["report", s(&sweep), "--ablation", &ablation, "--ablation", &ablation],
+        QUICK,
+    );
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("--ablation: the label \"off\" is given more than once"), "{stderr}");
+    assert!(
+        stderr.contains("--ablation: the label \"off\" is given more than once"),
+        "{stderr}"
+    );
     let (code, _, stderr) = mechlab_within(&["report", s(&sweep), "--out", s(&other)], QUICK);
     assert_eq!(code, 2, "{stderr}");
     assert!(
@@ -691,8 +818,10 @@ fn merge_refuses_an_out_inside_or_around_a_shard() {
     let shards: Vec<PathBuf> = (0..2).map(|k| dir.join(format!("su{k}"))).collect();
     for (k, shard) in shards.iter().enumerate() {
         let spec = format!("{k}/2");
-        let (code, _, stderr) =
-            mechlab_within(&["suite", s(&tiny), s(&twin), "--shard", &spec, "--out", s(shard)], QUICK);
+        let (code, _, stderr) = mechlab_within(
+            &["suite", s(&tiny), s(&twin), "--shard", &spec, "--out", s(shard)],
+            QUICK,
+        );
         assert!(code == 0 || code == 1, "{stderr}");
     }
     for out in [shards[0].join("inner"), dir.clone()] {
@@ -716,22 +845,23 @@ fn robot_urdf_uris_follow_the_rule_meshes_follow() {
         .replace("[robot]\n", "[robot]\nurdf = \"http://x/y.urdf\"\n");
     std::fs::write(&web, text).unwrap();
     let line = refused(&web, "robot.urdf");
-    assert!(line.contains("only package://, file:// and plain paths are supported"), "{line}");
+    assert!(
+        line.contains("only package://, file:// and plain paths are supported"),
+        "{line}"
+    );
     let object = cabinet_scene(&dir, "object.toml", |u| u);
     let text = std::fs::read_to_string(&object)
         .unwrap()
         .replace("urdf = \"cabinet.urdf\"", "urdf = \"ftp://x/cabinet.urdf\"");
     std::fs::write(&object, text).unwrap();
     let line = refused(&object, "mechanism.urdf");
-    assert!(line.contains("only package://, file:// and plain paths are supported"), "{line}");
+    assert!(
+        line.contains("only package://, file:// and plain paths are supported"),
+        "{line}"
+    );
     // file:// names an absolute path.
     std::fs::write(dir.join("arm.urdf"), BUNDLED_URDF).unwrap();
-    let absolute = drawer_scene(
-        &dir,
-        "absolute.toml",
-        0.05,
-        "",
-    );
+    let absolute = drawer_scene(&dir, "absolute.toml", 0.05, "");
     let text = std::fs::read_to_string(&absolute).unwrap().replace(
         "[robot]\n",
         &format!("[robot]\nurdf = \"file://{}\"\n", dir.join("arm.urdf").display()),
@@ -752,7 +882,10 @@ fn a_revolute_joint_without_limit_says_it_is_missing() {
         )
     });
     let line = refused(&path, "robot.urdf");
-    assert!(line.contains("joint 'lwr_a4': has no <limit lower=... upper=...>"), "{line}");
+    assert!(
+        line.contains("joint 'lwr_a4': has no <limit lower=... upper=...>"),
+        "{line}"
+    );
 }
 
 /// Defect 20: an error in `suite --shard` names the command line, not a scene.
@@ -761,7 +894,8 @@ fn suite_shard_errors_name_the_command_line() {
     let dir = scratch("suite-shard");
     let tiny = drawer_scene(&dir, "tiny.toml", 0.05, "");
     for spec in ["1/2", "x/y", "2/1"] {
-        let (code, _, stderr) = mechlab_within(&["suite", s(&tiny), "--shard", spec, "--out", s(&dir.join("o"))], QUICK);
+        let (code, _, stderr) =
+            mechlab_within(&["suite", s(&tiny), "--shard", spec, "--out", s(&dir.join("o"))], QUICK);
         assert_eq!(code, 2, "{stderr}");
         assert!(stderr.starts_with("error: command line: --shard: "), "{spec}: {stderr}");
     }
@@ -782,7 +916,9 @@ fn a_finger_tool_point_is_an_error_on_tcp_link() {
 /// A random mesh file's name and bytes: STL (text and binary), OBJ or COLLADA, ordinary
 /// or hostile (lying counts, truncation, NaN, infinities, huge and tiny values).
 fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
-    const VALUES: [&str; 10] = ["0.05", "-0.03", "0.0", "nan", "inf", "-inf", "3e38", "1e-40", "1e30", "0.02"];
+    const VALUES: [&str; 10] = [
+        "0.05", "-0.03", "0.0", "nan", "inf", "-inf", "3e38", "1e-40", "1e30", "0.02",
+    ];
     // Half the files are honest: their values ordinary, their counts true, complete.
     let hostile = rng.uniform() < 0.5;
     let value = |rng: &mut Lcg| -> String {
@@ -852,7 +988,11 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
                 2 if hostile => 0,
                 _ => honest,
             };
-            let offsets: Vec<u64> = if hostile && rng.uniform() < 0.3 { vec![0, 3_000_000_000] } else { vec![0] };
+            let offsets: Vec<u64> = if hostile && rng.uniform() < 0.3 {
+                vec![0, 3_000_000_000]
+            } else {
+                vec![0]
+            };
             let array = lie(rng, 12);
             let triangles = lie(rng, 4);
             let text = collada(&positions.join(" "), array, triangles, &offsets, TETRAHEDRON_INDICES);
@@ -867,7 +1007,16 @@ fn random_mesh(rng: &mut Lcg, case: usize) -> (String, Vec<u8>) {
 #[test]
 fn random_and_hostile_meshes_through_check_exit_0_or_2_with_one_line() {
     const CASES: usize = 32;
-    const SCALES: [&str; 8] = ["1 1 1", "0.5 0.5 0.5", "-1 2 1", "1e-50 1 1", "1e39 1 1", "1e-30 1e-30 1e-30", "10 10 10", "0 1 1"];
+    const SCALES: [&str; 8] = [
+        "1 1 1",
+        "0.5 0.5 0.5",
+        "-1 2 1",
+        "1e-50 1 1",
+        "1e39 1 1",
+        "1e-30 1e-30 1e-30",
+        "10 10 10",
+        "0 1 1",
+    ];
     let dir = scratch("mesh-property");
     let mut rng = Lcg(20);
     let mut scenes: Vec<(PathBuf, &str)> = Vec::new();
@@ -906,7 +1055,10 @@ fn random_and_hostile_meshes_through_check_exit_0_or_2_with_one_line() {
             .unwrap_or_else(|| panic!("a line naming no scene: {line}"));
         // A problem of the mesh file is one of the URDF naming it.
         if ["r.stl", "r.obj", "r.dae", "scale"].iter().any(|m| line.contains(m)) {
-            assert!(line.starts_with(&format!("error: {}: {key}: ", scene.display())), "{line}");
+            assert!(
+                line.starts_with(&format!("error: {}: {key}: ", scene.display())),
+                "{line}"
+            );
         }
     }
     let errors = errors.len();
@@ -935,7 +1087,14 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
         let among = if rng.uniform() < 0.67 { ORDINARY } else { options.len() };
         options[(rng.uniform() * among as f64) as usize]
     };
-    let elements = ["<mass", "<inertia", "<inertial>", "<limit", "<dynamics", "<joint name=\"drawer_top_joint\">"];
+    let elements = [
+        "<mass",
+        "<inertia",
+        "<inertial>",
+        "<limit",
+        "<dynamics",
+        "<joint name=\"drawer_top_joint\">",
+    ];
     const CASES: usize = 24;
     let (mut refused_count, mut compared, mut both_opened) = (0, 0, 0);
     let started = Instant::now();
@@ -953,7 +1112,9 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
                 let u = edit_drawer_top(
                     &u,
                     DRAWER_INERTIA,
-                    &format!("<inertia ixx=\"{moment}\" ixy=\"0\" ixz=\"0\" iyy=\"{moment}\" iyz=\"0\" izz=\"{moment}\"/>"),
+                    &format!(
+                        "<inertia ixx=\"{moment}\" ixy=\"0\" ixz=\"0\" iyy=\"{moment}\" iyz=\"0\" izz=\"{moment}\"/>"
+                    ),
                 );
                 let u = edit_drawer_top(
                     &u,
@@ -979,10 +1140,7 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
                     ["mechanism.urdf", "mechanism.joint"].contains(&e.key.as_str()),
                     "{mass} {moment} {upper} {friction} {damping}: {e}"
                 );
-                assert!(
-                    elements.iter().any(|el| e.reason.contains(el)),
-                    "names no element: {e}"
-                );
+                assert!(elements.iter().any(|el| e.reason.contains(el)), "names no element: {e}");
                 assert!(!e.to_string().contains('\n'), "{e}");
                 refused_count += 1;
                 continue;
@@ -993,15 +1151,18 @@ fn extreme_object_urdfs_are_refused_naming_the_element_or_open_consistently() {
         let Ok(heavy) = prepared(&heavier.to_string()) else {
             continue;
         };
-        let [light, heavy] = [&setup, &heavy].map(|setup| {
-            mechlab::with_setup!(setup, s => run(s, &mut NoObserver, None).unwrap())
-        });
+        let [light, heavy] =
+            [&setup, &heavy].map(|setup| mechlab::with_setup!(setup, s => run(s, &mut NoObserver, None).unwrap()));
         for summary in [&light, &heavy] {
             assert_ne!(summary.outcome, Outcome::Diverged, "{mass} {moment}: {summary:?}");
             assert!(summary.peak_force_measured.is_finite(), "{summary:?}");
         }
         if heavy.outcome == Outcome::Opened {
-            assert_eq!(light.outcome, Outcome::Opened, "the heavier drawer opened, the lighter not: {light:?}");
+            assert_eq!(
+                light.outcome,
+                Outcome::Opened,
+                "the heavier drawer opened, the lighter not: {light:?}"
+            );
             let (t_light, t_heavy) = (light.time_to_open.unwrap(), heavy.time_to_open.unwrap());
             assert!(
                 t_heavy >= t_light - 0.002,

@@ -118,15 +118,14 @@ const STL_TRIANGLE: usize = 50;
 
 /// A binary STL file holds exactly the triangles its header declares (a text one
 /// starts with `solid` and holds no NUL byte).
-fn check_stl_size(path: &Path, bytes: &[u8]) -> Result<(), String> {
+fn check_stl_size(bytes: &[u8]) -> Result<(), String> {
     let text = bytes.trim_ascii_start().starts_with(b"solid") && !bytes.contains(&0);
     if text {
         return Ok(());
     }
     let Some(count) = bytes.get(80..STL_HEADER) else {
         return Err(format!(
-            "{}: a binary STL file has at least {STL_HEADER} bytes (header and triangle count), this one {}",
-            path.display(),
+            "a binary STL file has at least {STL_HEADER} bytes (header and triangle count), this one {}",
             bytes.len()
         ));
     };
@@ -136,27 +135,87 @@ fn check_stl_size(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let body = bytes.strip_suffix(b"\r\n").or_else(|| bytes.strip_suffix(b"\n"));
     if bytes.len() != expected && body.is_none_or(|b| b.len() != expected) {
         return Err(format!(
-            "{}: the binary STL header declares {count} triangles ({expected} bytes), but the file has {} bytes",
-            path.display(),
+            "the binary STL header declares {count} triangles ({expected} bytes), but the file has {} bytes",
             bytes.len()
         ));
     }
     Ok(())
 }
 
+/// The deepest XML elements may nest in a URDF or COLLADA file: the parsers recurse
+/// once per level, on threads whose stack holds a few hundred levels.
+pub const MAX_XML_DEPTH: usize = 256;
+
+/// How deep the elements of XML text nest, counted without recursion (comments,
+/// CDATA sections, declarations and quoted attribute values skipped).
+fn xml_depth(text: &[u8]) -> usize {
+    let (mut depth, mut deepest, mut i) = (0usize, 0usize, 0usize);
+    while let Some(at) = text[i..].iter().position(|&b| b == b'<') {
+        i += at + 1;
+        let rest = &text[i..];
+        let past = |end: &[u8]| {
+            rest.windows(end.len())
+                .position(|w| w == end)
+                .map_or(rest.len(), |p| p + end.len())
+        };
+        if rest.starts_with(b"!--") {
+            i += past(b"-->");
+        } else if rest.starts_with(b"![CDATA[") {
+            i += past(b"]]>");
+        } else if rest.starts_with(b"?") || rest.starts_with(b"!") {
+            i += past(b">");
+        } else {
+            let mut quote = None;
+            let end = rest
+                .iter()
+                .position(|&b| match quote {
+                    Some(q) => {
+                        if b == q {
+                            quote = None;
+                        }
+                        false
+                    }
+                    None if b == b'"' || b == b'\'' => {
+                        quote = Some(b);
+                        false
+                    }
+                    None => b == b'>',
+                })
+                .unwrap_or(rest.len());
+            if rest.starts_with(b"/") {
+                depth = depth.saturating_sub(1);
+            } else if end == 0 || rest[end - 1] != b'/' {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            i += end;
+        }
+    }
+    deepest
+}
+
+/// Why XML text cannot be handed to a parser, if its elements nest too deep.
+pub(crate) fn xml_nesting_problem(text: &[u8]) -> Option<String> {
+    let depth = xml_depth(text);
+    (depth > MAX_XML_DEPTH)
+        .then(|| format!("its elements nest {depth} deep, more than the {MAX_XML_DEPTH} mechlab reads"))
+}
+
 /// The declared sizes of a COLLADA file fit in it, as the parser reserves memory by
 /// them before it reads the values: an array of `count` values, a primitive's
 /// `<vcount>` of `count` numbers and its `<p>` of (indices per primitive) x
 /// (inputs) indices each take at least two bytes of text (a digit and a separator).
-fn check_collada_counts(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let fail = |reason: String| Err(format!("{}: {reason}", path.display()));
+fn check_collada_counts(bytes: &[u8]) -> Result<(), String> {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     let Ok(text) = std::str::from_utf8(bytes) else {
-        return fail("a COLLADA file must be UTF-8 text".into());
+        return Err("a COLLADA file must be UTF-8 text".into());
     };
+    if let Some(problem) = xml_nesting_problem(bytes) {
+        return Err(problem);
+    }
     let document = match roxmltree::Document::parse(text) {
         Ok(document) => document,
-        Err(e) => return fail(format!("not valid XML: {e}")),
+        Err(e) => return Err(format!("not valid XML: {e}")),
     };
     let number = |node: roxmltree::Node, name: &str| node.attribute(name).and_then(|v| v.trim().parse::<u64>().ok());
     // Values that `length` bytes of text can hold.
@@ -181,7 +240,7 @@ fn check_collada_counts(path: &Path, bytes: &[u8]) -> Result<(), String> {
         if name.ends_with("_array") {
             let length = node.text().unwrap_or("").trim().len();
             if length > 0 && count > room(length) {
-                return fail(too_many(node, count, "values"));
+                return Err(too_many(node, count, "values"));
             }
             continue;
         }
@@ -191,7 +250,7 @@ fn check_collada_counts(path: &Path, bytes: &[u8]) -> Result<(), String> {
             "polylist" => None,
             "polygons" | "trifans" | "tristrips" | "linestrips" => {
                 if count > room(bytes.len()) {
-                    return fail(too_many(node, count, "primitives"));
+                    return Err(too_many(node, count, "primitives"));
                 }
                 continue;
             }
@@ -201,7 +260,7 @@ fn check_collada_counts(path: &Path, bytes: &[u8]) -> Result<(), String> {
         if let Some(vcount) = vcount
             && count > room(vcount.len())
         {
-            return fail(too_many(node, count, "polygons"));
+            return Err(too_many(node, count, "polygons"));
         }
         let Some(indices) = child_text("p") else {
             continue;
@@ -224,7 +283,7 @@ fn check_collada_counts(path: &Path, bytes: &[u8]) -> Result<(), String> {
             .unwrap_or(0);
         let declared = corners.saturating_mul(stride);
         if count > 0 && declared > room(indices.len()) {
-            return fail(too_many(node, declared, "indices in <p>"));
+            return Err(too_many(node, declared, "indices in <p>"));
         }
     }
     Ok(())
@@ -240,10 +299,11 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<TriangleMesh>, Stri
     let format = format_of(path)?;
     let bytes = read_capped(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     match format {
-        Format::Stl => check_stl_size(path, &bytes)?,
-        Format::Collada => check_collada_counts(path, &bytes)?,
-        Format::Obj => {}
+        Format::Stl => check_stl_size(&bytes),
+        Format::Collada => check_collada_counts(&bytes),
+        Format::Obj => Ok(()),
     }
+    .map_err(|reason| format!("cannot read {}: {reason}", path.display()))?;
     let loader = mesh_loader::Loader::default().custom_reader(read_capped);
     let loaded = catching_panics(|| match format {
         Format::Stl => loader.load_stl_from_slice(&bytes, path),

@@ -116,9 +116,7 @@ pub fn resolve(uri: &str, urdf: &Path, packages: &PackagePath) -> Result<PathBuf
             )));
         }
         let inner = inside(inner).ok_or_else(|| {
-            Unresolved::Unsupported(format!(
-                "'{uri}': the path '{inner}' leads out of the package folder"
-            ))
+            Unresolved::Unsupported(format!("'{uri}': the path '{inner}' leads out of the package folder"))
         })?;
         return resolve_package(package, &inner, urdf, packages);
     }

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::mesh::{TriangleMesh, load_mesh};
+use super::mesh::{TriangleMesh, load_mesh, xml_nesting_problem};
 use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS, Shape};
 use super::package::{PackagePath, resolve};
 use crate::error::shown;
@@ -139,12 +139,22 @@ pub(crate) fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
         let problem = origin_problem(&joint.origin)
             .or_else(|| {
                 out_of(&[("lower", l.lower), ("upper", l.upper)], bound, "")
-                    .or_else(|| out_of(&[("effort", l.effort), ("velocity", l.velocity)], (0.0, MAX_MAGNITUDE), ""))
+                    .or_else(|| {
+                        out_of(
+                            &[("effort", l.effort), ("velocity", l.velocity)],
+                            (0.0, MAX_MAGNITUDE),
+                            "",
+                        )
+                    })
                     .map(|reason| format!("<limit>: {reason}"))
             })
             .or_else(|| {
-                out_of(&[("damping", d.damping), ("friction", d.friction)], (0.0, MAX_MAGNITUDE), "")
-                    .map(|reason| format!("<dynamics>: {reason}"))
+                out_of(
+                    &[("damping", d.damping), ("friction", d.friction)],
+                    (0.0, MAX_MAGNITUDE),
+                    "",
+                )
+                .map(|reason| format!("<dynamics>: {reason}"))
             })
             .or_else(|| {
                 let mimic = joint.mimic.as_ref()?;
@@ -181,13 +191,21 @@ pub fn load_robot(
 ) -> Result<AnyRobot, UrdfProblem> {
     let text = crate::files::read_capped(path, MAX_URDF_BYTES)
         .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
-    let urdf = urdf_rs::read_from_string(&text)
-        .map_err(|e| problem(UrdfKey::File, format!("{} is not valid URDF: {e}", path.display())))?;
+    let urdf = parse_urdf(path, &text).map_err(|reason| problem(UrdfKey::File, reason))?;
     let meshes = MeshSource { urdf: path, packages };
     build(&urdf, tcp_link, base, Some(&meshes)).map_err(|p| UrdfProblem {
         key: p.key,
         reason: format!("{}: {}", path.display(), p.reason),
     })
+}
+
+/// Parses the text of the URDF file `path` (robot or object).
+pub(crate) fn parse_urdf(path: &Path, text: &str) -> Result<urdf_rs::Robot, String> {
+    let invalid = |e: &dyn std::fmt::Display| format!("{} is not valid URDF: {e}", path.display());
+    if let Some(problem) = xml_nesting_problem(text.as_bytes()) {
+        return Err(invalid(&problem));
+    }
+    urdf_rs::read_from_string(text).map_err(|e| invalid(&e))
 }
 
 /// Extracts the serial chain from an already parsed URDF (which may not use meshes:

@@ -18,10 +18,12 @@ use super::{
     MASS_RANGE, Mechanism, MechanismKind, ObjectLink, check_handle_radius, magnitude, range_problem, read_range,
 };
 use crate::error::InputError;
-use crate::robot::{PackagePath, plain_path};
 use crate::error::shown;
-use crate::robot::urdf::{MeshSource, all_finite, check_values, combine, link_inertial, pose, visual_shapes};
+use crate::robot::urdf::{
+    MeshSource, all_finite, check_values, combine, link_inertial, parse_urdf, pose, visual_shapes,
+};
 use crate::robot::{Inertial, rotation_from_rpy};
+use crate::robot::{PackagePath, plain_path};
 
 /// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
 pub const MAX_OBJECT_URDF_BYTES: u64 = 4 << 20;
@@ -41,7 +43,8 @@ pub(super) fn read_object(scene: &Path, s: &Section) -> Result<Mechanism, InputE
     if file.trim().is_empty() {
         return Err(s.error("urdf", "must name a file"));
     }
-    let path = plain_path(&file, scene.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
+    let path =
+        plain_path(&file, scene.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
     let joint_name = s.required("joint", s.string("joint")?)?;
     let base_position = s.vector3("base_position")?.unwrap_or_else(Vector3::zeros);
     let rpy = s.vector3("base_rpy")?.unwrap_or_else(Vector3::zeros);
@@ -216,15 +219,13 @@ impl Object<'_> {
             None => Ok((axis, range)),
         }
     }
-
-
 }
 
 /// Reads and parses an object URDF of at most [`MAX_OBJECT_URDF_BYTES`].
 fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, String> {
     let text = crate::files::read_capped(path, MAX_OBJECT_URDF_BYTES)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    urdf_rs::read_from_string(&text).map_err(|e| format!("{} is not valid URDF: {e}", path.display()))
+    parse_urdf(path, &text)
 }
 
 fn type_name(joint_type: &JointType) -> String {

@@ -5,8 +5,8 @@ use std::path::Path;
 use nalgebra::Vector3;
 use toml::{Table, Value};
 
-pub use crate::error::shown;
 use crate::error::InputError;
+pub use crate::error::shown;
 
 /// One table of a scene file, read key by key.
 pub(super) struct Section<'a> {

@@ -6,13 +6,13 @@ use std::path::{Path, PathBuf};
 use crate::commands::{EXIT_OPENED, report_input_error, report_output_error};
 use crate::control::strategy::StrategyKind;
 use crate::error::InputError;
+use crate::files::same_file;
 use crate::run::Outcome;
 use crate::scene::{FIXED_ESTIMATOR, VELOCITY_FILTER_ESTIMATOR, is_linked_sweep_key, strategy_name, sweep_entry_keys};
 use crate::study::claims::{CLAIMS, Force};
+use crate::study::generate::GENERATE_MANIFEST;
 use crate::study::plan::cell;
 use crate::study::plot::{self, Curve, Figure, Panel};
-use crate::files::same_file;
-use crate::study::generate::GENERATE_MANIFEST;
 use crate::study::store::{MANIFEST, RunRecord, SUITE_MANIFEST, SeriesRow, SweepDir, read_series, write_text};
 use crate::study::table::{Align, Table, markdown_text};
 

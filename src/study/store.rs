@@ -14,7 +14,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
-use crate::files::staging_path;
+use crate::files::{process_exists, staging_path};
 use crate::run::{Observer, Outcome, StepSample, Summary};
 use crate::scene::{Scene, estimator_name};
 use crate::sim::World;
@@ -838,7 +838,11 @@ impl StagedDir {
                         .map(|p| p.display().to_string())
                         .collect();
                     let more = unknown.len().saturating_sub(FOREIGN_SHOWN);
-                    let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+                    let more = if more > 0 {
+                        format!(" and {more} more")
+                    } else {
+                        String::new()
+                    };
                     return Err(error(format!(
                         "is an earlier output of `mechlab {}` but also holds what its {} does not list: {}{more}; \
                          move them away or choose another directory",
@@ -857,7 +861,8 @@ impl StagedDir {
         // One process at a time looks at and adds staging folders beside the target.
         let _claim = lock_folder(folder, true).map_err(|e| error(format!("cannot lock {}: {e}", folder.display())))?;
         let prefix = format!(".{}.", name.to_string_lossy());
-        let siblings = std::fs::read_dir(folder).map_err(|e| error(format!("cannot list {}: {e}", folder.display())))?;
+        let siblings =
+            std::fs::read_dir(folder).map_err(|e| error(format!("cannot list {}: {e}", folder.display())))?;
         for entry in siblings.flatten() {
             let file = entry.file_name().to_string_lossy().into_owned();
             let Some(what) = file.strip_prefix(&prefix) else {
@@ -867,8 +872,10 @@ impl StagedDir {
             if !entry.file_type().is_ok_and(|t| t.is_dir()) {
                 continue;
             }
-            if what.starts_with("partial-") {
-                match lock_folder(&path, false) {
+            let (kind, pid) = what.split_once('-').unwrap_or((what, ""));
+            let alive = pid.parse::<i32>().map_or(true, process_exists);
+            match kind {
+                "partial" => match lock_folder(&path, false) {
                     Ok(None) => {
                         return Err(error(format!(
                             "another mechlab process is writing it now (into {}); wait for it to finish or choose \
@@ -876,16 +883,17 @@ impl StagedDir {
                             path.display()
                         )));
                     }
-                    Ok(Some(stale)) => {
-                        drop(stale);
+                    Ok(Some(unlocked)) if !alive => {
+                        drop(unlocked);
                         let _ = std::fs::remove_dir_all(&path);
                     }
-                    Err(_) => {}
+                    _ => {}
+                },
+                // An earlier output a killed commit left: what its manifest lists, and empty folders.
+                "old" if !alive => {
+                    let _ = remove_listed(&path, &earlier_output::<L>(&path).unwrap_or_default());
                 }
-            } else if what.starts_with("old-")
-                && let Ok(listed) = earlier_output::<L>(&path)
-            {
-                let _ = remove_listed(&path, &listed);
+                _ => {}
             }
         }
         let staging = staging_path(target, "partial");

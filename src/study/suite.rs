@@ -17,8 +17,8 @@ use crate::setup::AnySetup;
 use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
 use crate::study::report::pool;
 use crate::study::store::{
-    FinishedRun, RESULTS, RunFacts, RunRecord, StagedDir, StudyManifest, SuiteDir, SuiteManifest,
-    SuiteScene, checksum, default_dir,
+    FinishedRun, RESULTS, RunFacts, RunRecord, StagedDir, StudyManifest, SuiteDir, SuiteManifest, SuiteScene, checksum,
+    default_dir,
 };
 use crate::study::table::{Align, Table};
 use crate::with_setup;
