@@ -595,8 +595,9 @@ impl<'a, const N: usize> Run<'a, N> {
         let force = self.grasp_force.mean().norm();
         if force > scene.stop.max_force {
             let reason = format!(
-                "measured grasp force {force:.1} N (over {FORCE_WINDOW_S} s) exceeded stop.max_force = {} N",
-                scene.stop.max_force
+                "measured grasp force {} N (over {FORCE_WINDOW_S} s) exceeded stop.max_force = {} N",
+                crate::error::rounded(force, 1),
+                crate::error::shown(scene.stop.max_force)
             );
             return Some((Outcome::Aborted, Event::Aborted(reason)));
         }
@@ -690,13 +691,17 @@ pub fn blocked_reason<const N: usize>(blocked: &Blocked, model: &RobotModel<N>) 
             let (which, limit) = if upper { ("upper", j.upper) } else { ("lower", j.lower) };
             format!(
                 "blocked: joint {} ({}) is at its {which} limit ({limit:.3} rad, less the margin) under a force of \
-                 {pull:.1} N; the tool last advanced along d {seconds:.2} s ago",
+                 {} N; the tool last advanced along d {seconds:.2} s ago",
                 joint + 1,
-                j.name
+                j.name,
+                crate::error::rounded(pull, 1)
             )
         }
         Blocked::NoProgress { pull, seconds } => {
-            format!("blocked: the tool has not advanced along d for {seconds:.2} s while the force rose to {pull:.1} N")
+            format!(
+                "blocked: the tool has not advanced along d for {seconds:.2} s while the force rose to {} N",
+                crate::error::rounded(pull, 1)
+            )
         }
     }
 }

@@ -188,7 +188,7 @@ fn collada(positions: &str, array_count: u64, triangles: u64, offsets: &[u64], p
         .map(|o| format!("<input semantic=\"VERTEX\" source=\"#v\" offset=\"{o}\"/>"))
         .collect();
     format!(
-        "<?xml version=\"1.0\"?>\n<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\
+        "<?xml version=\"1.0\"?>\n<COLLADA version=\"1.4.1\">\
          <library_geometries><geometry id=\"g\"><mesh>\
          <source id=\"s\"><float_array id=\"a\" count=\"{array_count}\">{positions}</float_array>\
          <technique_common><accessor source=\"#a\" count=\"{}\" stride=\"3\">\

@@ -331,7 +331,10 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<TriangleMesh>, Stri
         let mut vertices: Vec<[f32; 3]> = Vec::with_capacity(mesh.vertices.len());
         for v in &mesh.vertices {
             let scaled = [0, 1, 2].map(|i| f64::from(v[i]) * scale[i]);
-            if let Some(x) = scaled.iter().find(|x| !(x.abs() <= crate::scene::MAX_POSITION)) {
+            if let Some(x) = scaled
+                .iter()
+                .find(|x| x.is_nan() || x.abs() > crate::scene::MAX_POSITION)
+            {
                 return Err(format!(
                     "{}: vertex [{}] scaled by [{}] has the coordinate {}; a mesh lies within {} m of its origin",
                     path.display(),

@@ -757,6 +757,10 @@ fn remove_listed(dir: &Path, listed: &BTreeSet<PathBuf>) -> std::io::Result<bool
     Ok(std::fs::remove_dir(dir).is_ok())
 }
 
+/// The largest manifest read to decide whether a directory may be replaced [bytes]
+/// (64 MiB: the checksums of about half a million runs).
+const MAX_MANIFEST_BYTES: u64 = 64 << 20;
+
 /// The files an earlier output at `dir` lists, or why it is not one to replace.
 fn earlier_output<L: OutputListing>(dir: &Path) -> Result<BTreeSet<PathBuf>, String> {
     let manifest = dir.join(L::LISTING);
@@ -766,7 +770,7 @@ fn earlier_output<L: OutputListing>(dir: &Path) -> Result<BTreeSet<PathBuf>, Str
             L::LISTING
         ));
     }
-    let text = crate::files::read_capped(&manifest, crate::files::MAX_SCENE_BYTES << 4).map_err(|e| {
+    let text = crate::files::read_capped(&manifest, MAX_MANIFEST_BYTES).map_err(|e| {
         format!(
             "exists and its {} cannot be read ({e}); choose another directory",
             L::LISTING
@@ -802,7 +806,7 @@ fn lock_folder(dir: &Path, wait: bool) -> std::io::Result<Option<File>> {
 /// A study directory being written under a temporary name beside its target.
 /// Dropped without [`StagedDir::commit`], it leaves nothing behind. The staging
 /// folder is locked while it lives: a second process that stages the same
-/// target meanwhile is refused, and a staging folder nobody locks is stale.
+/// target meanwhile is refused, and one nobody locks whose process is gone is stale.
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
