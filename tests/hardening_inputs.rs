@@ -776,6 +776,22 @@ fn tiny_sweep(dir: &Path, name: &str) -> PathBuf {
     out
 }
 
+/// Defect 2's class (no input may exhaust memory or stall a command): files of a
+/// study directory replaced by a device are refused, not read without end.
+#[test]
+fn study_files_that_are_devices_are_refused_not_read_without_end() {
+    let dir = scratch("study-devices");
+    for (i, file) in ["sweep.json", "results.csv", "series/0.csv"].iter().enumerate() {
+        let sweep = tiny_sweep(&dir, &format!("s{i}"));
+        let path = sweep.join(file);
+        std::fs::remove_file(&path).unwrap();
+        std::os::unix::fs::symlink("/dev/zero", &path).unwrap();
+        let (code, _, stderr) = limited(&["report", s(&sweep)], QUICK);
+        assert_eq!(code, 2, "{file}: {stderr}");
+        assert!(stderr.contains("is a character device"), "{file}: {stderr}");
+    }
+}
+
 /// Defect 16: `report` refuses a repeated ablation label, an `--out` that is another
 /// study, and a suite directory, saying so.
 #[test]

@@ -61,7 +61,7 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
 
     fn read(dir: &Path) -> Result<Self, InputError> {
         let path = dir.join(Self::FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = read_study_text(&path).map_err(|e| {
             InputError::new(
                 dir,
                 Self::FILE,
@@ -300,7 +300,29 @@ fn row_checksum(row: &StringRecord) -> String {
 }
 
 fn series_checksum(dir: &Path, run: usize) -> std::io::Result<String> {
-    Ok(checksum([std::fs::read(series_path(dir, run))?.as_slice()]))
+    Ok(checksum([read_study_file(&series_path(dir, run))?.as_slice()]))
+}
+
+/// A file of a study directory, opened: it must be a regular file (not a device or a
+/// pipe put in its place, which would never end).
+fn open_study_file(path: &Path) -> std::io::Result<File> {
+    match crate::files::regular_file_problem(path) {
+        Some(reason) => Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, reason)),
+        None => File::open(path),
+    }
+}
+
+/// A file of a study directory, read whole.
+fn read_study_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut open_study_file(path)?, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// A study directory's manifest as text: a regular file of at most [`MAX_MANIFEST_BYTES`].
+fn read_study_text(path: &Path) -> std::io::Result<String> {
+    open_study_file(path)?;
+    crate::files::read_capped(path, MAX_MANIFEST_BYTES)
 }
 
 /// The digests of the runs in `results`, whose series (if `with_series`) are in `dir`.
@@ -445,7 +467,7 @@ impl Results {
     pub fn read(dir: &Path, swept: usize) -> Result<Results, InputError> {
         let path = dir.join(RESULTS);
         let problem = |e: &dyn std::fmt::Display| InputError::new(dir, RESULTS, format!("cannot read: {e}"));
-        let mut reader = csv::Reader::from_path(&path).map_err(|e| problem(&e))?;
+        let mut reader = csv::Reader::from_reader(open_study_file(&path).map_err(|e| problem(&e))?);
         let header = reader.headers().map_err(|e| problem(&e))?.clone();
         let rows = reader
             .records()
@@ -672,12 +694,12 @@ impl<const N: usize> Observer<N> for SeriesWriter {
 /// Reads a run's series.
 pub fn read_series(dir: &Path, run: usize) -> Result<Vec<SeriesRow>, InputError> {
     let path = series_path(dir, run);
-    let problem = |e: csv::Error| InputError::new(dir, format!("{SERIES}/{run}.csv"), format!("cannot read: {e}"));
-    csv::Reader::from_path(&path)
-        .map_err(problem)?
+    let problem =
+        |e: &dyn std::fmt::Display| InputError::new(dir, format!("{SERIES}/{run}.csv"), format!("cannot read: {e}"));
+    csv::Reader::from_reader(open_study_file(&path).map_err(|e| problem(&e))?)
         .deserialize()
         .collect::<Result<Vec<SeriesRow>, _>>()
-        .map_err(problem)
+        .map_err(|e| problem(&e))
 }
 
 /// What a command's output directory holds, as its manifest lists it: a directory
@@ -770,7 +792,7 @@ fn earlier_output<L: OutputListing>(dir: &Path) -> Result<BTreeSet<PathBuf>, Str
             L::LISTING
         ));
     }
-    let text = crate::files::read_capped(&manifest, MAX_MANIFEST_BYTES).map_err(|e| {
+    let text = read_study_text(&manifest).map_err(|e| {
         format!(
             "exists and its {} cannot be read ({e}); choose another directory",
             L::LISTING
