@@ -8,7 +8,7 @@ use crate::error::InputError;
 use crate::files::{NamedPath, check_outputs};
 pub use crate::interrupt::{interrupt_flag, interrupted_exit_code};
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
-use crate::robot::{mesh_files, shape_files};
+use crate::robot::{PackagePath, mesh_files, resolve, shape_files};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene, UrdfSource};
 use crate::setup::{AnySetup, Setup};
@@ -64,9 +64,17 @@ pub fn prepare(scene: &Path, overrides: &[Override]) -> Result<AnySetup, InputEr
 pub fn input_files<const N: usize>(setup: &Setup<N>) -> Vec<(PathBuf, &'static str)> {
     let scene = &setup.scene;
     let mut inputs = vec![(scene.path.clone(), "the scene")];
-    if let UrdfSource::File(urdf) = &scene.robot.urdf {
-        inputs.push((urdf.clone(), "robot.urdf"));
-    }
+    let urdf = match &scene.robot.urdf {
+        UrdfSource::File(urdf) => Some(urdf.clone()),
+        UrdfSource::Package(uri) => resolve(
+            uri,
+            &scene.path,
+            &PackagePath::from_environment(&scene.robot.package_path),
+        )
+        .ok(),
+        UrdfSource::Bundled => None,
+    };
+    inputs.extend(urdf.map(|urdf| (urdf, "robot.urdf")));
     inputs.extend(
         mesh_files(&setup.robot)
             .into_iter()

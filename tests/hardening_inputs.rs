@@ -245,6 +245,23 @@ fn object_urdfs_and_their_meshes_are_inputs_no_output_may_replace() {
         .map(|f| std::fs::read(dir.join(f)).unwrap())
         .collect();
     assert_eq!(before, after);
+    // A robot URDF found through package:// is an input as well.
+    std::fs::create_dir_all(dir.join("packages/arm")).unwrap();
+    let urdf = dir.join("packages/arm/arm.urdf");
+    std::fs::write(&urdf, BUNDLED_URDF).unwrap();
+    let robot = drawer_scene(&dir, "package.toml", 0.01, "");
+    let text = std::fs::read_to_string(&robot).unwrap().replace(
+        "[robot]\n",
+        "[robot]\nurdf = \"package://arm/arm.urdf\"\npackage_path = [\"packages\"]\n",
+    );
+    std::fs::write(&robot, text).unwrap();
+    let (code, stdout, stderr) = mechlab_within(&["run", s(&robot), "--trace", s(&urdf)], QUICK);
+    assert_eq!(code, 2, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("--trace: is an input of this command (robot.urdf "),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&urdf).unwrap(), BUNDLED_URDF);
 }
 
 /// Corners of a small tetrahedron [m].
