@@ -69,14 +69,17 @@ fn drawer_scene(dir: &Path, name: &str, duration: f64, extra: &str) -> PathBuf {
     path
 }
 
+/// Adds `keys` (TOML lines) to the `[robot]` table of the scene file `path`.
+fn add_robot_keys(path: &Path, keys: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    std::fs::write(path, text.replace("[robot]\n", &format!("[robot]\n{keys}\n"))).unwrap();
+}
+
 /// A copy of the bundled LWR in `dir/arm.urdf` with `edit` applied, and a drawer scene using it.
 fn arm_scene(dir: &Path, edit: impl FnOnce(String) -> String) -> PathBuf {
     std::fs::write(dir.join("arm.urdf"), edit(BUNDLED_URDF.to_string())).unwrap();
-    let text = std::fs::read_to_string(scene("drawer_vertical.toml"))
-        .unwrap()
-        .replace("[robot]\n", "[robot]\nurdf = \"arm.urdf\"\n");
-    let path = dir.join("arm.toml");
-    std::fs::write(&path, text).unwrap();
+    let path = drawer_scene(dir, "arm.toml", 40.0, "");
+    add_robot_keys(&path, "urdf = \"arm.urdf\"");
     path
 }
 
@@ -250,11 +253,10 @@ fn object_urdfs_and_their_meshes_are_inputs_no_output_may_replace() {
     let urdf = dir.join("packages/arm/arm.urdf");
     std::fs::write(&urdf, BUNDLED_URDF).unwrap();
     let robot = drawer_scene(&dir, "package.toml", 0.01, "");
-    let text = std::fs::read_to_string(&robot).unwrap().replace(
-        "[robot]\n",
-        "[robot]\nurdf = \"package://arm/arm.urdf\"\npackage_path = [\"packages\"]\n",
+    add_robot_keys(
+        &robot,
+        "urdf = \"package://arm/arm.urdf\"\npackage_path = [\"packages\"]",
     );
-    std::fs::write(&robot, text).unwrap();
     let (code, stdout, stderr) = mechlab_within(&["run", s(&robot), "--trace", s(&urdf)], QUICK);
     assert_eq!(code, 2, "{stdout}{stderr}");
     assert!(
@@ -706,10 +708,7 @@ fn package_uris_stay_inside_their_package() {
         ),
     ] {
         let robot = arm_scene(&dir, |u| arm_with_mesh(u, &format!("filename=\"{uri}\"")));
-        let text = std::fs::read_to_string(&robot)
-            .unwrap()
-            .replace("[robot]\n", "[robot]\npackage_path = [\"packages/pkg\"]\n");
-        std::fs::write(&robot, text).unwrap();
+        add_robot_keys(&robot, "package_path = [\"packages/pkg\"]");
         let line = refused(&robot, "robot.urdf");
         assert!(line.contains(reason), "{uri}: {line}");
     }
@@ -720,10 +719,7 @@ fn package_uris_stay_inside_their_package() {
             "filename=\"package://pkg/meshes/../meshes/m.stl\" scale=\"0.5 0.5 0.5\"",
         )
     });
-    let text = std::fs::read_to_string(&robot)
-        .unwrap()
-        .replace("[robot]\n", "[robot]\npackage_path = [\"packages\"]\n");
-    std::fs::write(&robot, text).unwrap();
+    add_robot_keys(&robot, "package_path = [\"packages\"]");
     let (code, stdout, stderr) = mechlab_within(&["check", s(&robot)], QUICK);
     assert_eq!(code, 0, "{stdout}{stderr}");
 }
@@ -872,11 +868,8 @@ fn merge_refuses_an_out_inside_or_around_a_shard() {
 #[test]
 fn robot_urdf_uris_follow_the_rule_meshes_follow() {
     let dir = scratch("urdf-uri");
-    let web = drawer_scene(&dir, "web.toml", 0.05, "").with_file_name("web.toml");
-    let text = std::fs::read_to_string(&web)
-        .unwrap()
-        .replace("[robot]\n", "[robot]\nurdf = \"http://x/y.urdf\"\n");
-    std::fs::write(&web, text).unwrap();
+    let web = drawer_scene(&dir, "web.toml", 0.05, "");
+    add_robot_keys(&web, "urdf = \"http://x/y.urdf\"");
     let line = refused(&web, "robot.urdf");
     assert!(
         line.contains("only package://, file:// and plain paths are supported"),
@@ -895,11 +888,10 @@ fn robot_urdf_uris_follow_the_rule_meshes_follow() {
     // file:// names an absolute path.
     std::fs::write(dir.join("arm.urdf"), BUNDLED_URDF).unwrap();
     let absolute = drawer_scene(&dir, "absolute.toml", 0.05, "");
-    let text = std::fs::read_to_string(&absolute).unwrap().replace(
-        "[robot]\n",
-        &format!("[robot]\nurdf = \"file://{}\"\n", dir.join("arm.urdf").display()),
+    add_robot_keys(
+        &absolute,
+        &format!("urdf = \"file://{}\"", dir.join("arm.urdf").display()),
     );
-    std::fs::write(&absolute, text).unwrap();
     let (code, stdout, stderr) = mechlab_within(&["check", s(&absolute)], QUICK);
     assert_eq!(code, 0, "{stdout}{stderr}");
 }
