@@ -82,6 +82,7 @@ enum Format {
     Collada,
 }
 
+/// What a message about an unsupported mesh file says mechlab reads.
 const FORMATS: &str = "mechlab reads STL (.stl), OBJ (.obj) and COLLADA (.dae) meshes";
 
 fn format_of(path: &Path) -> Result<Format, String> {
@@ -205,6 +206,7 @@ pub(crate) fn xml_nesting_problem(text: &[u8]) -> Option<String> {
 /// them before it reads the values: an array of `count` values, a primitive's
 /// `<vcount>` of `count` numbers and its `<p>` of (indices per primitive) x
 /// (inputs) indices each take at least two bytes of text (a digit and a separator).
+/// Its elements nest at most [`MAX_XML_DEPTH`] deep.
 fn check_collada_counts(bytes: &[u8]) -> Result<(), String> {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     let Ok(text) = std::str::from_utf8(bytes) else {

@@ -629,7 +629,8 @@ fn bodies(
     Ok(bodies)
 }
 
-/// A joint of the chain: revolute (finite limits) or continuous (none: -inf, +inf).
+/// A joint of the chain: revolute (finite limits) or continuous (none: -inf, +inf); its
+/// numbers are in range (see [`check_values`]).
 fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, UrdfProblem> {
     let err = |reason: String| problem(UrdfKey::File, format!("joint '{}': {reason}", joint.name));
     let axis = Vector3::from(*joint.axis.xyz);
@@ -647,7 +648,7 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
                     .into(),
             ));
         }
-        if !all_finite(&[limit.lower, limit.upper]) || limit.lower >= limit.upper {
+        if limit.lower >= limit.upper {
             return Err(err(format!(
                 "position limits [{}, {}] are not a finite range",
                 shown(limit.lower),
@@ -668,9 +669,6 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
             shown(limit.effort)
         )));
     }
-    if !all_finite(origin.translation.vector.as_slice()) || !all_finite(origin.rotation.coords.as_slice()) {
-        return Err(err("origin is not finite".into()));
-    }
     Ok(Joint {
         name: joint.name.clone(),
         origin,
@@ -682,18 +680,13 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
     })
 }
 
-/// A link's inertial expressed in the frame of its rigid body.
+/// A link's inertial expressed in the frame of its rigid body (its numbers in range:
+/// see [`check_values`]).
 pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
     let i = &link.inertial;
     let err = |reason: String| problem(UrdfKey::File, format!("link '{}' <inertial>: {reason}", link.name));
     let m = i.mass.value;
     let t = &i.inertia;
-    if !all_finite(&[m, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz]) || !all_finite(&*i.origin.xyz) {
-        return Err(err("a value is not finite".into()));
-    }
-    if m < 0.0 {
-        return Err(err(format!("mass {} is negative", shown(m))));
-    }
     let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
     if m > 0.0 {
         let eig = local.symmetric_eigenvalues();

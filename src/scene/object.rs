@@ -253,10 +253,6 @@ fn joint_motion(joint: &urdf_rs::Joint, q: f64) -> Isometry3<f64> {
     }
 }
 
-fn finite_pose(p: &urdf_rs::Pose) -> bool {
-    all_finite(&*p.xyz) && all_finite(&*p.rpy)
-}
-
 /// The kinematic tree of an object's URDF: one root, each other link with one parent joint.
 struct Tree<'a> {
     /// Link names, parents before children.
@@ -295,9 +291,6 @@ impl<'a> Tree<'a> {
                 .entry(joint.parent.link.as_str())
                 .or_default()
                 .push(joint.child.link.as_str());
-            if !finite_pose(&joint.origin) {
-                return Err(format!("{element} <origin> is not finite"));
-            }
             let movable = matches!(
                 joint.joint_type,
                 JointType::Revolute | JointType::Continuous | JointType::Prismatic
@@ -382,9 +375,6 @@ fn moving_inertial(
 ) -> Result<Inertial, String> {
     let mut total = Inertial::massless();
     for link in urdf.links.iter().filter(|l| moving.contains(l.name.as_str())) {
-        if !finite_pose(&link.inertial.origin) {
-            return Err(format!("link '{}' <inertial> <origin> is not finite", link.name));
-        }
         let part = link_inertial(link, &poses[link.name.as_str()]).map_err(|p| p.reason)?;
         total = combine(&total, &part);
     }
@@ -407,9 +397,6 @@ fn object_links(
                 .visual
                 .iter()
                 .map(|visual| {
-                    if !finite_pose(&visual.origin) {
-                        return Err(format!("link '{}': a <visual> <origin> is not finite", link.name));
-                    }
                     let meshes = MeshSource {
                         urdf: path,
                         packages: &PackagePath::from_environment(&[]),
