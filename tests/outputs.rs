@@ -515,7 +515,8 @@ fn studies_that_cannot_write_their_out_directory_exit_3_naming_it() {
 }
 
 /// A joint turning at over ten times its velocity limit is divergence: an arm whose
-/// shoulder (joint 2) may turn at only 0.1 mrad/s diverges as soon as the pull moves it.
+/// shoulder (joint 2) may turn at only 1 mrad/s (the least a URDF may give) diverges
+/// as soon as the pull moves it.
 #[test]
 fn a_run_that_diverges_exits_1_with_a_complete_trace_and_recording() {
     let dir = scratch("diverged-scene");
@@ -523,7 +524,7 @@ fn a_run_that_diverges_exits_1_with_a_complete_trace_and_recording() {
     let shoulder = urdf.find(r#"<joint name="lwr_a2""#).expect("the LWR's joint lwr_a2");
     let velocity = shoulder + urdf[shoulder..].find(r#"velocity=""#).unwrap() + r#"velocity=""#.len();
     let end = velocity + urdf[velocity..].find('"').unwrap();
-    let slow = format!("{}0.0001{}", &urdf[..velocity], &urdf[end..]);
+    let slow = format!("{}0.001{}", &urdf[..velocity], &urdf[end..]);
     std::fs::write(dir.join("slow.urdf"), slow).unwrap();
     let text = std::fs::read_to_string(scene("drawer_vertical.toml"))
         .unwrap()
