@@ -280,23 +280,39 @@ pub fn chunks_of<'a>(chunks: &'a [Chunk], path: &'a str) -> impl Iterator<Item =
     chunks.iter().filter(move |c| c.entity_path().to_string() == path)
 }
 
-/// The scalar series at `path`: (step, values of the step), in step order.
-pub fn series(chunks: &[Chunk], path: &str) -> Vec<(i64, Vec<f64>)> {
+/// The scalar series at `path` with both timelines: (step, sim_time [s], values
+/// of the step), in step order.
+pub fn timed_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64, Vec<f64>)> {
     let component = Scalars::descriptor_scalars().component;
-    let mut rows: Vec<(i64, Vec<f64>)> = chunks_of(chunks, path)
+    let mut rows: Vec<(i64, f64, Vec<f64>)> = chunks_of(chunks, path)
         .filter(|c| !c.is_static())
         .flat_map(|c| {
             let steps = c
                 .iter_component_indices(STEP.into(), component)
                 .map(|(t, _)| t.as_i64());
+            let times = c
+                .iter_component_indices(SIM_TIME.into(), component)
+                .map(|(t, _)| t.as_i64() as f64 * 1e-9);
             let values = c
                 .iter_component::<Scalar>(component)
                 .map(|row| row.iter().map(|s| s.0.0).collect::<Vec<f64>>());
-            steps.zip(values).collect::<Vec<_>>()
+            steps
+                .zip(times)
+                .zip(values)
+                .map(|((s, t), v)| (s, t, v))
+                .collect::<Vec<_>>()
         })
         .collect();
-    rows.sort_by_key(|(step, _)| *step);
+    rows.sort_by_key(|(step, _, _)| *step);
     rows
+}
+
+/// The scalar series at `path`: (step, values of the step), in step order.
+pub fn series(chunks: &[Chunk], path: &str) -> Vec<(i64, Vec<f64>)> {
+    timed_series(chunks, path)
+        .into_iter()
+        .map(|(step, _, values)| (step, values))
+        .collect()
 }
 
 /// The single-valued series at `path`, in step order.
@@ -321,31 +337,15 @@ pub fn event_texts(chunks: &[Chunk]) -> Vec<String> {
         .collect()
 }
 
-/// The scalar series at `path` with both timelines: (step, sim_time [s], value), in step order.
+/// The single-valued series at `path` with both timelines: (step, sim_time [s], value), in step order.
 pub fn timed_scalar_series(chunks: &[Chunk], path: &str) -> Vec<(i64, f64, f64)> {
-    let component = Scalars::descriptor_scalars().component;
-    let mut rows: Vec<(i64, f64, f64)> = chunks_of(chunks, path)
-        .filter(|c| !c.is_static())
-        .flat_map(|c| {
-            let steps = c
-                .iter_component_indices(STEP.into(), component)
-                .map(|(t, _)| t.as_i64());
-            let times = c
-                .iter_component_indices(SIM_TIME.into(), component)
-                .map(|(t, _)| t.as_i64() as f64 * 1e-9);
-            let values = c.iter_component::<Scalar>(component).map(|row| {
-                assert_eq!(row.len(), 1, "{path}: {} values in a row", row.len());
-                row[0].0.0
-            });
-            steps
-                .zip(times)
-                .zip(values)
-                .map(|((s, t), v)| (s, t, v))
-                .collect::<Vec<_>>()
+    timed_series(chunks, path)
+        .into_iter()
+        .map(|(step, time, values)| {
+            assert_eq!(values.len(), 1, "{path} step {step}: {values:?}");
+            (step, time, values[0])
         })
-        .collect();
-    rows.sort_by_key(|(step, _, _)| *step);
-    rows
+        .collect()
 }
 
 /// The event log: (sim_time [s], text), in time order.
