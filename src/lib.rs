@@ -3,8 +3,8 @@
 //! specification for indirect-force-controlled robots).
 
 pub mod commands;
-pub mod control;
-pub mod error;
+pub use mechlab_control as control;
+pub use mechlab_input as error;
 pub mod files;
 pub mod interrupt;
 pub mod reach;

@@ -20,18 +20,7 @@ use reader::{Section, dotted, shown};
 /// The range of `sim.dt` [s]. Every bundled scene opens at twice the upper end
 /// (0.004 s); at 0.005 s `drawer_vertical` stops on a torque limit.
 pub const DT_RANGE: (f64, f64) = (1e-4, 0.002);
-/// Positions (handle, hinge, robot base, range ends) lie within this of the origin
-/// [m]: there f32, in which the physics engine computes, still resolves 8 um.
-pub const MAX_POSITION: f64 = 100.0;
-/// Angles (`robot.base_rpy`, `robot.initial_q`) lie within one turn of zero [rad].
-pub const MAX_ANGLE: f64 = std::f64::consts::TAU;
-/// `mechanism.mass` [kg]: below 1 g or above 10 t the engine's f32 mass ratios lose meaning.
-pub const MASS_RANGE: (f64, f64) = (1e-3, 1e4);
-/// `mechanism.inertia` at most [kg m^2].
-pub const MAX_INERTIA: f64 = 1e9;
-/// Friction, damping, spring, latch release, grasp stiffness and damping at most
-/// (in their units): far beyond any household mechanism, well inside f32.
-pub const MAX_MAGNITUDE: f64 = 1e6;
+pub use mechlab_input::bounds::*;
 /// `controller.blocked_lift_mass` at most [kg]: far beyond what the arm can lift.
 pub const MAX_LIFT_MASS: f64 = 1000.0;
 /// `robot.stiffness` [N m/rad].

@@ -19,11 +19,11 @@ use super::{
 };
 use crate::error::InputError;
 use crate::error::shown;
-use crate::robot::urdf::{
-    MeshSource, all_finite, check_values, combine, link_inertial, parse_urdf, pose, visual_shapes,
-};
 use crate::robot::{Inertial, rotation_from_rpy};
 use crate::robot::{PackagePath, plain_path};
+use mechlab_robot::urdf::{
+    MeshSource, all_finite, check_values, combine, link_inertial, parse_urdf, pose, visual_shapes,
+};
 
 /// Largest object URDF mechlab reads [bytes]; meshes live in files of their own.
 pub const MAX_OBJECT_URDF_BYTES: u64 = 4 << 20;

@@ -15,7 +15,7 @@ pub mod task;
 
 use nalgebra::Vector3;
 
-use crate::robot::JointVector;
+use mechlab_kinematics::JointVector;
 
 /// The most priority levels a controller reports (joint limits, wrench, twist, swing, null space).
 pub const MAX_LEVELS: usize = 5;

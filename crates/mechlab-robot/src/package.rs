@@ -80,7 +80,7 @@ pub fn plain_path(uri: &str, folder: &Path) -> Result<PathBuf, Unresolved> {
         Some(path) => Ok(PathBuf::from(path)),
         None if uri.contains("://") => Err(Unresolved::Unsupported(format!(
             "'{}': only package://, file:// and plain paths are supported",
-            crate::error::escaped(uri)
+            mechlab_input::escaped(uri)
         ))),
         None if uri.trim().is_empty() => Err(Unresolved::Unsupported("the file name is empty".into())),
         None => Ok(folder.join(uri)),
@@ -89,7 +89,7 @@ pub fn plain_path(uri: &str, folder: &Path) -> Result<PathBuf, Unresolved> {
 
 /// `path` if it is a regular file, else why not.
 fn existing_file(path: PathBuf) -> Result<PathBuf, Unresolved> {
-    match crate::files::regular_file_problem(&path) {
+    match mechlab_input::regular_file_problem(&path) {
         None => Ok(path),
         Some(_) if std::fs::symlink_metadata(&path).is_err() => Err(Unresolved::Missing { tried: vec![path] }),
         Some(reason) => Err(Unresolved::NotAFile { path, reason }),

@@ -12,7 +12,7 @@ use super::hierarchy::{PinvSettings, PrioritySolver};
 use super::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
-use crate::robot::{JointVector, RobotModel, Vector6, rotation_between};
+use mechlab_kinematics::{JointVector, RobotModel, Vector6, rotation_between};
 
 /// Which set-point generator moves q_v.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -136,7 +136,7 @@ pub struct ConstrainedManipulation<const N: usize> {
 
 impl<const N: usize> ConstrainedManipulation<N> {
     pub fn new(config: StrategyConfig<N>, model: Arc<RobotModel<N>>, q0: &JointVector<N>) -> Self {
-        let initial_rotation = crate::robot::forward_kinematics(&model, q0).tcp.rotation;
+        let initial_rotation = mechlab_kinematics::forward_kinematics(&model, q0).tcp.rotation;
         ConstrainedManipulation {
             estimator: TangentEstimator::new(config.estimator, config.initial_direction),
             centre: JointVector::from_fn(|i, _| {

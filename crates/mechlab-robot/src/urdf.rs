@@ -4,18 +4,20 @@
 //! by fixed joints are merged into one rigid link (mass properties combined), so
 //! the model has exactly the revolute and continuous joints of the chain. Side
 //! branches (fingers) are locked and merged into the body they hang from. Mesh
-//! files are found by [`super::package`] and read by [`super::mesh`].
+//! files are found by [`crate::package`] and read by [`crate::mesh`].
 
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::mesh::{TriangleMesh, load_mesh, xml_nesting_problem};
-use super::model::{AnyRobot, Geometry, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS, Shape};
-use super::package::{PackagePath, resolve};
-use crate::error::shown;
-use crate::scene::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
+use crate::mesh::{load_mesh, xml_nesting_problem};
+use crate::package::{PackagePath, resolve};
+use mechlab_input::bounds::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
+use mechlab_input::shown;
+use mechlab_kinematics::{
+    AnyRobot, Geometry, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS, Shape, TriangleMesh,
+};
 
 /// Which scene key a URDF problem belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,14 +47,14 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])
 }
 
-pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+pub fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
         rotation_from_rpy(*p.rpy),
     )
 }
 
-pub(crate) fn all_finite(values: &[f64]) -> bool {
+pub fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
@@ -93,7 +95,7 @@ fn origin_problem(origin: &urdf_rs::Pose) -> Option<String> {
 /// Every number of a URDF (robot or object) within the ranges the scene keys have,
 /// so that none overflows or vanishes in the engine's f32: masses, inertias,
 /// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`shapes`]). The reason names the element.
-pub(crate) fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
+pub fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
     for link in &urdf.links {
         let i = &link.inertial;
         let m = i.mass.value;
@@ -174,7 +176,7 @@ pub(crate) fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
 pub const MAX_URDF_BYTES: u64 = 16 << 20;
 
 /// Where the mesh files of a URDF are looked for.
-pub(crate) struct MeshSource<'a> {
+pub struct MeshSource<'a> {
     /// The URDF file (relative paths and the folders above it).
     pub urdf: &'a Path,
     pub packages: &'a PackagePath,
@@ -189,7 +191,7 @@ pub fn load_robot(
     base: Isometry3<f64>,
     packages: &PackagePath,
 ) -> Result<AnyRobot, UrdfProblem> {
-    let text = crate::files::read_capped(path, MAX_URDF_BYTES)
+    let text = mechlab_input::read_capped(path, MAX_URDF_BYTES)
         .map_err(|e| problem(UrdfKey::File, format!("cannot read {}: {e}", path.display())))?;
     let urdf = parse_urdf(path, &text).map_err(|reason| problem(UrdfKey::File, reason))?;
     let meshes = MeshSource { urdf: path, packages };
@@ -200,7 +202,7 @@ pub fn load_robot(
 }
 
 /// Parses the text of the URDF file `path` (robot or object).
-pub(crate) fn parse_urdf(path: &Path, text: &str) -> Result<urdf_rs::Robot, String> {
+pub fn parse_urdf(path: &Path, text: &str) -> Result<urdf_rs::Robot, String> {
     let invalid = |e: &dyn std::fmt::Display| format!("{} is not valid URDF: {e}", path.display());
     if let Some(problem) = xml_nesting_problem(text.as_bytes()) {
         return Err(invalid(&problem));
@@ -682,7 +684,7 @@ fn chain_joint(joint: &urdf_rs::Joint, origin: Isometry3<f64>) -> Result<Joint, 
 
 /// A link's inertial expressed in the frame of its rigid body (its numbers in range:
 /// see [`check_values`]).
-pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
+pub fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, UrdfProblem> {
     let i = &link.inertial;
     let err = |reason: String| problem(UrdfKey::File, format!("link '{}' <inertial>: {reason}", link.name));
     let m = i.mass.value;
@@ -720,7 +722,7 @@ pub(crate) fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Res
 }
 
 /// Two rigidly joined mass distributions as one (parallel-axis theorem).
-pub(crate) fn combine(a: &Inertial, b: &Inertial) -> Inertial {
+pub fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     let mass = a.mass + b.mass;
     if mass <= 0.0 {
         return Inertial::massless();
@@ -737,7 +739,7 @@ pub(crate) fn combine(a: &Inertial, b: &Inertial) -> Inertial {
     }
 }
 
-pub(crate) fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
+pub fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material) -> Option<[f64; 4]> {
     material.color.as_ref().map(|c| *c.rgba).or_else(|| {
         urdf.materials
             .iter()
@@ -748,7 +750,7 @@ pub(crate) fn material_color(urdf: &urdf_rs::Robot, material: &urdf_rs::Material
 }
 
 /// The shapes of a link's `<visual>`, placed by `frame` and coloured by its material.
-pub(crate) fn visual_shapes(
+pub fn visual_shapes(
     urdf: &urdf_rs::Robot,
     link: &str,
     visual: &urdf_rs::Visual,
@@ -769,13 +771,13 @@ pub(crate) fn visual_shapes(
 
 /// Which element of which link a shape comes from (for messages).
 #[derive(Clone, Copy)]
-pub(crate) struct Element<'a> {
+pub struct Element<'a> {
     pub link: &'a str,
     pub kind: ElementKind,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
-pub(crate) enum ElementKind {
+pub enum ElementKind {
     Visual,
     Collision,
 }
@@ -792,7 +794,7 @@ impl std::fmt::Display for Element<'_> {
 
 /// The shapes of one `<visual>` or `<collision>`: one primitive, or a mesh file's
 /// triangles (a visual mesh as one shape per colour the file gives, a collision mesh as one).
-pub(crate) fn shapes(
+pub fn shapes(
     element: Element,
     geometry: &urdf_rs::Geometry,
     origin: Isometry3<f64>,

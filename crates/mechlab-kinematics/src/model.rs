@@ -67,7 +67,7 @@ pub enum Geometry {
     },
     /// Triangles from a mesh file, in the shape's frame ([`Shape::origin`] places it), with
     /// the URDF's `scale` applied and the file's own colour for them if it has one.
-    Mesh(super::mesh::TriangleMesh),
+    Mesh(crate::mesh::TriangleMesh),
 }
 
 /// A rigid link: mass properties and shapes.

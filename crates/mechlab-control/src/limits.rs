@@ -31,7 +31,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::robot::{JointVector, RobotModel};
+use mechlab_kinematics::{JointVector, RobotModel};
 
 /// How the joint-limit level works.
 #[derive(Clone, Copy, Debug, PartialEq)]

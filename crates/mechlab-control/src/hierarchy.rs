@@ -22,7 +22,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::svd::row_svd;
-use crate::robot::JointVector;
+use mechlab_kinematics::JointVector;
 
 /// An n x n joint-space matrix.
 pub type JointMatrix<const N: usize> = SMatrix<f64, N, N>;

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use crate::robot::{JointVector, RobotModel, forward_kinematics, gravity_torques, mass_matrix_diagonal};
+use mechlab_kinematics::{JointVector, RobotModel, forward_kinematics, gravity_torques, mass_matrix_diagonal};
 
 /// The immutable parameters of the impedance.
 #[derive(Clone, Debug, PartialEq)]

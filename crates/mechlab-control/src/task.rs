@@ -15,7 +15,7 @@ use nalgebra::{Isometry3, SMatrix, SVector, Vector3};
 
 use super::hierarchy::{NumericalFailure, PinvSettings};
 use super::svd::row_svd;
-use crate::robot::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use mechlab_kinematics::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
 
 /// The four basic task types of Table I.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

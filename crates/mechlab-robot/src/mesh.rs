@@ -5,50 +5,18 @@ use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use super::model::{Geometry, RobotModel, Shape};
-use crate::error::shown;
+use mechlab_input::shown;
+use mechlab_kinematics::{Geometry, RobotModel, Shape, TriangleMesh};
 
 /// The largest mesh file mechlab reads [bytes] (64 MiB).
 pub const MAX_MESH_BYTES: u64 = 64 << 20;
 
-/// Triangles of a mesh file (all, or those of one colour): vertices in the mesh's
-/// frame with the URDF's `scale` applied.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TriangleMesh {
-    /// The file they were read from.
-    pub file: PathBuf,
-    pub vertices: Vec<[f32; 3]>,
-    pub triangles: Vec<[u32; 3]>,
-    /// The file's own diffuse colour for these triangles (RGBA in 0..1), if it has one.
-    pub color: Option<[f32; 4]>,
-}
-
-impl TriangleMesh {
-    fn append(&mut self, vertices: &[[f32; 3]], triangles: &[[u32; 3]]) {
-        let offset = self.vertices.len() as u32;
-        self.vertices.extend_from_slice(vertices);
-        self.triangles.extend(triangles.iter().map(|t| t.map(|i| i + offset)));
-    }
-
-    /// All parts (of one file) as one mesh without a colour.
-    pub fn merged(parts: &[TriangleMesh]) -> TriangleMesh {
-        let mut all = TriangleMesh {
-            file: parts.first().map(|p| p.file.clone()).unwrap_or_default(),
-            ..TriangleMesh::default()
-        };
-        for part in parts {
-            all.append(&part.vertices, &part.triangles);
-        }
-        all
-    }
-}
-
 /// Reads a file of at most [`MAX_MESH_BYTES`]; one that is not a regular file is refused.
 fn read_capped(path: &Path) -> io::Result<Vec<u8>> {
-    if let Some(reason) = crate::files::regular_file_problem(path) {
+    if let Some(reason) = mechlab_input::regular_file_problem(path) {
         return Err(io::Error::new(io::ErrorKind::InvalidInput, reason));
     }
-    crate::files::read_capped_bytes(path, MAX_MESH_BYTES)
+    mechlab_input::read_capped_bytes(path, MAX_MESH_BYTES)
 }
 
 thread_local! {
@@ -94,7 +62,7 @@ fn format_of(path: &Path) -> Result<Format, String> {
         Some(other) => Err(format!(
             "{}: unsupported file type '.{}'; {FORMATS}",
             path.display(),
-            crate::error::escaped(other)
+            mechlab_input::escaped(other)
         )),
         None => Err(format!("{}: the file name has no extension; {FORMATS}", path.display())),
     }
@@ -225,7 +193,7 @@ fn check_collada_counts(bytes: &[u8]) -> Result<(), String> {
     let too_many = |node: roxmltree::Node, declared: u64, what: &str| {
         format!(
             "<{}> (line {}) declares {declared} {what}, more than its text can hold",
-            crate::error::escaped(node.tag_name().name()),
+            mechlab_input::escaped(node.tag_name().name()),
             document.text_pos_at(node.range().start).row
         )
     };
@@ -335,7 +303,7 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<TriangleMesh>, Stri
             let scaled = [0, 1, 2].map(|i| f64::from(v[i]) * scale[i]);
             if let Some(x) = scaled
                 .iter()
-                .find(|x| x.is_nan() || x.abs() > crate::scene::MAX_POSITION)
+                .find(|x| x.is_nan() || x.abs() > mechlab_input::bounds::MAX_POSITION)
             {
                 return Err(format!(
                     "{}: vertex [{}] scaled by [{}] has the coordinate {}; a mesh lies within {} m of its origin",
@@ -343,7 +311,7 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Vec<TriangleMesh>, Stri
                     v.map(|x| shown(f64::from(x))).join(", "),
                     scale.map(shown).join(", "),
                     shown(*x),
-                    crate::scene::MAX_POSITION
+                    mechlab_input::bounds::MAX_POSITION
                 ));
             }
             for i in 0..3 {
@@ -417,7 +385,7 @@ mod tests {
 
     fn test_mesh(file: &str) -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/descriptions/packages/mechlab_test_meshes/meshes")
+            .join("../../tests/descriptions/packages/mechlab_test_meshes/meshes")
             .join(file)
     }
 
