@@ -8,9 +8,10 @@ use crate::error::InputError;
 use crate::files::{is_within, same_file};
 use crate::study::batch::StudyError;
 use crate::study::plan::Shard;
+use crate::study::series::series_path;
 use crate::study::store::{
     Manifest, Results, SERIES, SUITE_MANIFEST, StagedDir, StudyDir, StudyManifest, SuiteDir, SuiteManifest, SweepDir,
-    run_list, series_path,
+    run_list,
 };
 use crate::study::suite::print_suite;
 use crate::study::sweep::print_runs;

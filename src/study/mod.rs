@@ -11,6 +11,7 @@ pub mod merge;
 pub mod plan;
 pub mod plot;
 pub mod report;
+pub mod series;
 pub mod store;
 pub mod suite;
 pub mod sweep;

@@ -13,7 +13,8 @@ use crate::study::claims::{CLAIMS, Force};
 use crate::study::generate::GENERATE_MANIFEST;
 use crate::study::plan::cell;
 use crate::study::plot::{self, Curve, Figure, Panel};
-use crate::study::store::{MANIFEST, RunRecord, SUITE_MANIFEST, SeriesRow, SweepDir, read_series, write_text};
+use crate::study::series::{SeriesRow, read_series};
+use crate::study::store::{MANIFEST, RunRecord, SUITE_MANIFEST, SweepDir, write_text};
 use crate::study::table::{Align, Table, markdown_text};
 
 /// The report's markdown file, beside the figures.

@@ -6,7 +6,7 @@
 
 use std::collections::BTreeSet;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use csv::StringRecord;
@@ -15,10 +15,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::files::{process_exists, staging_path};
-use crate::run::{Observer, Outcome, StepSample, Summary};
+use crate::run::{Outcome, Summary};
 use crate::scene::{Scene, estimator_name};
-use crate::sim::World;
 use crate::study::plan::{Product, Shard, cell};
+use crate::study::series::series_path;
 
 pub const MANIFEST: &str = "sweep.json";
 pub const SUITE_MANIFEST: &str = "suite.json";
@@ -305,7 +305,7 @@ fn series_checksum(dir: &Path, run: usize) -> std::io::Result<String> {
 
 /// A file of a study directory, opened: it must be a regular file (not a device or a
 /// pipe put in its place, which would never end).
-fn open_study_file(path: &Path) -> std::io::Result<File> {
+pub(crate) fn open_study_file(path: &Path) -> std::io::Result<File> {
     match crate::files::regular_file_problem(path) {
         Some(reason) => Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, reason)),
         None => File::open(path),
@@ -644,62 +644,6 @@ fn csv_record(row: &impl Serialize) -> (StringRecord, StringRecord) {
         .expect("the record just written")
         .expect("the record just written");
     (header, record)
-}
-
-/// One row of `series/<run>.csv`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SeriesRow {
-    pub t: f64,
-    pub f_perp_est: f64,
-    pub f_perp_meas: f64,
-    pub mech_pos: f64,
-}
-
-/// The path of a run's series inside a sweep directory.
-pub fn series_path(dir: &Path, run: usize) -> PathBuf {
-    dir.join(SERIES).join(format!("{run}.csv"))
-}
-
-/// Writes a run's series as it goes (an [`Observer`]).
-pub struct SeriesWriter {
-    csv: csv::Writer<BufWriter<File>>,
-}
-
-impl SeriesWriter {
-    pub fn create(dir: &Path, run: usize) -> std::io::Result<SeriesWriter> {
-        let path = series_path(dir, run);
-        std::fs::create_dir_all(path.parent().expect("series files live in a folder"))?;
-        Ok(SeriesWriter {
-            csv: csv::Writer::from_writer(BufWriter::new(File::create(path)?)),
-        })
-    }
-}
-
-impl<const N: usize> Observer<N> for SeriesWriter {
-    fn step(&mut self, s: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
-        self.csv.serialize(SeriesRow {
-            t: s.t,
-            f_perp_est: s.f_perp_est,
-            f_perp_meas: s.f_perp_meas,
-            mech_pos: s.mech_pos,
-        })?;
-        Ok(())
-    }
-
-    fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
-        self.csv.flush()
-    }
-}
-
-/// Reads a run's series.
-pub fn read_series(dir: &Path, run: usize) -> Result<Vec<SeriesRow>, InputError> {
-    let path = series_path(dir, run);
-    let problem =
-        |e: &dyn std::fmt::Display| InputError::new(dir, format!("{SERIES}/{run}.csv"), format!("cannot read: {e}"));
-    csv::Reader::from_reader(open_study_file(&path).map_err(|e| problem(&e))?)
-        .deserialize()
-        .collect::<Result<Vec<SeriesRow>, _>>()
-        .map_err(|e| problem(&e))
 }
 
 /// What a command's output directory holds, as its manifest lists it: a directory

@@ -14,9 +14,8 @@ use crate::scene::{Override, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
 use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
 use crate::study::plan::{Axis, MAX_RUNS, Product, cell, describe_point};
-use crate::study::store::{
-    FinishedRun, Manifest, RESULTS, RunFacts, SeriesWriter, StagedDir, StudyManifest, SweepDir, default_dir,
-};
+use crate::study::series::SeriesWriter;
+use crate::study::store::{FinishedRun, Manifest, RESULTS, RunFacts, StagedDir, StudyManifest, SweepDir, default_dir};
 use crate::study::table::{Align, Table};
 use crate::with_setup;
 
