@@ -1,6 +1,6 @@
 #!/bin/sh
 # Finds the fair baseline of scenes/paper_drawer.toml and prints its `matched`
-# sweep entry (README, "Reproducing the paper"):
+# sweep entry (docs/paper/README.md):
 # - the conflicting strategy's orientation gain lambda is the smallest of GAINS
 #   with which its RMS orientation error stays within ORIENTATION_TOLERANCE [rad]
 #   of the hierarchy's at every (K, kappa), as [16] tuned it;

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Regenerates docs/paper/ (README, "Reproducing the paper"): the fair sweep of
+# Regenerates docs/paper/ (docs/paper/README.md): the fair sweep of
 # scenes/paper_drawer.toml, the same sweep with one thing changed at a time (the
 # ablation), and the report with its claims and ablation tables.
 # Usage: docs/paper/reproduce.sh [WORK_DIR] [JOBS]   (after `cargo build --release`)
