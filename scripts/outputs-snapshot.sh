@@ -31,4 +31,4 @@ done
 strip_csv <"$work/paper/results.csv" >"$out/paper-results.csv"
 "$mechlab" generate --count 40 --seed 5 --out "$work/gen" >/dev/null
 "$mechlab" suite "$work/gen" --jobs 2 --out "$work/suite" >/dev/null || true
-strip_csv <"$work/suite/results.csv" >"$out/suite-results.csv"
+sed "s|$work/||g" "$work/suite/results.csv" | strip_csv >"$out/suite-results.csv"
