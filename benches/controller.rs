@@ -7,9 +7,10 @@ use std::path::Path;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use mechlab::commands::prepare;
 use mechlab::control::strategy::build_controller;
-use mechlab::run::{Run, strategy_config};
+use mechlab::run::Run;
 use mechlab::scene::Override;
 use mechlab::setup::AnySetup;
+use mechlab::setup::RunModel;
 
 fn bench_tick(c: &mut Criterion) {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/door.toml");
@@ -34,7 +35,7 @@ fn bench_tick(c: &mut Criterion) {
         c.bench_function(&format!("tick/{strategy}"), |b| {
             b.iter_batched(
                 || {
-                    let controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
+                    let controller = build_controller(RunModel::new(&setup).strategy, setup.robot.clone(), &setup.q0);
                     (controller, q_v)
                 },
                 |(mut controller, mut q_v)| {

@@ -8,9 +8,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mechlab::commands::prepare;
-use mechlab::run::{Run, joint_impedance};
+use mechlab::run::Run;
 use mechlab::scene::Override;
-use mechlab::setup::AnySetup;
+use mechlab::setup::{AnySetup, RunModel};
 use mechlab::sim::World;
 
 /// Steps of a hierarchical run timed before a fresh run starts (the drawer opens after about 33 000).
@@ -46,7 +46,7 @@ fn bench_step(c: &mut Criterion) {
     });
 
     let mut world = World::new(&setup);
-    let impedance = joint_impedance(&setup);
+    let impedance = RunModel::new(&setup).impedance;
     let measured = world.measure();
     let tau = impedance
         .torque(&setup.robot, &measured.q, &measured.qd, &setup.q0)

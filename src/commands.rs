@@ -10,7 +10,7 @@ pub use crate::interrupt::{interrupt_flag, interrupted_exit_code};
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::robot::{PackagePath, mesh_files, resolve, shape_files};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
-use crate::scene::{Override, Scene, UrdfSource};
+use crate::scene::{Override, Scene, UrdfSource, strategy_name};
 use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
 use crate::trace::TraceWriter;
@@ -236,7 +236,7 @@ pub fn describe(summary: &Summary) -> String {
     format!(
         "{} ({}): {outcome}\n  {} steps in {:.2} s wall{speed}\n  RMS erroneous force: {:.3} N estimated, {:.3} N measured; peak grasp force {:.2} N",
         summary.scene,
-        summary.strategy,
+        strategy_name(summary.strategy),
         summary.steps,
         summary.wall_time_s,
         summary.rms_f_perp_estimated,

@@ -16,7 +16,14 @@ use crate::robot::{
 };
 use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
 
-/// Everything `run` checks before it simulates (`mechlab check` stops here), for an arm with N joints.
+mod model;
+pub use model::{
+    BLOCKED_HELD_TIME_S, DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, JOINT_LIMIT_GAIN, LEVEL_PINV, OPENING_TOLERANCE,
+    RunModel, SATURATION_LIMIT_S, SETTLE_TIME_S, StopRules,
+};
+
+/// Everything `run` checks before it simulates (`mechlab check` stops here), for an
+/// arm with N joints; a run compiles it to its [`RunModel`].
 #[derive(Clone, Debug)]
 pub struct Setup<const N: usize> {
     pub scene: Scene,

@@ -1,4 +1,4 @@
-//! The `--trace` CSV of interface.md section 2: one row per control step.
+//! The `--trace` CSV: one row per control step, the columns of [`Column::ALL`].
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -6,43 +6,12 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use crate::files::StagedFile;
-use crate::run::{Observer, StepSample, Summary};
+use crate::run::{Column, Observer, StepSample, Summary, columns};
 use crate::sim::World;
 
 /// The trace's header row for an arm with `joints` joints, in column order.
 pub fn header(joints: usize) -> Vec<String> {
-    let mut columns = vec!["t".to_string()];
-    for prefix in ["q", "qv", "qd", "tau"] {
-        columns.extend((0..joints).map(|i| format!("{prefix}{i}")));
-    }
-    for name in [
-        "tcp_x",
-        "tcp_y",
-        "tcp_z",
-        "tcp_qw",
-        "tcp_qx",
-        "tcp_qy",
-        "tcp_qz",
-        "f_est_x",
-        "f_est_y",
-        "f_est_z",
-        "f_meas_x",
-        "f_meas_y",
-        "f_meas_z",
-        "d_x",
-        "d_y",
-        "d_z",
-        "tangent_x",
-        "tangent_y",
-        "tangent_z",
-        "mech_pos",
-        "mech_vel",
-        "f_perp_est",
-        "f_perp_meas",
-    ] {
-        columns.push(name.to_string());
-    }
-    columns
+    columns::header(&Column::ALL, joints)
 }
 
 /// A CSV error as the I/O error it is, its kind kept: a closed pipe stays `BrokenPipe`.
@@ -60,6 +29,8 @@ pub struct TraceWriter {
     /// The file `csv` writes to, moved into place when complete.
     staged: StagedFile,
     field: String,
+    /// The values of the row being written.
+    row: Vec<f64>,
 }
 
 impl TraceWriter {
@@ -72,6 +43,7 @@ impl TraceWriter {
             csv,
             staged,
             field: String::with_capacity(32),
+            row: Vec::new(),
         })
     }
 
@@ -85,25 +57,11 @@ impl TraceWriter {
 
 impl<const N: usize> Observer<N> for TraceWriter {
     fn step(&mut self, s: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
-        self.number(s.t)?;
-        for v in [&s.q, &s.q_v, &s.qd, &s.tau] {
-            for &x in v.iter() {
-                self.number(x)?;
-            }
-        }
-        let p = s.tcp.translation.vector;
-        let r = s.tcp.rotation;
-        for x in [p.x, p.y, p.z, r.w, r.i, r.j, r.k] {
-            self.number(x)?;
-        }
-        for v in [&s.f_est, &s.f_meas, &s.d, &s.tangent] {
-            for &x in v.iter() {
-                self.number(x)?;
-            }
-        }
-        for x in [s.mech_pos, s.mech_vel, s.f_perp_est, s.f_perp_meas] {
-            self.number(x)?;
-        }
+        let mut row = std::mem::take(&mut self.row);
+        columns::row(&Column::ALL, s, &mut row);
+        let written = row.iter().try_for_each(|&x| self.number(x));
+        self.row = row;
+        written?;
         self.csv.write_record(None::<&[u8]>).map_err(io_error)?;
         Ok(())
     }

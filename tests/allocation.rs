@@ -8,10 +8,10 @@ use std::path::Path;
 use mechlab::commands::prepare;
 use mechlab::control::Measurement;
 use mechlab::control::strategy::build_controller;
-use mechlab::robot::{JointVector, forward_kinematics};
-use mechlab::run::{estimated_force, joint_impedance, perpendicular, strategy_config};
+use mechlab::robot::JointVector;
+use mechlab::run::{Sensed, perpendicular};
 use mechlab::scene::Override;
-use mechlab::setup::AnySetup;
+use mechlab::setup::{AnySetup, RunModel};
 use mechlab::sim::World;
 use nalgebra::Vector3;
 
@@ -62,7 +62,7 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
         let AnySetup::Seven(setup) = prepare(&scene, &sets).unwrap() else {
             panic!("the bundled LWR has 7 joints")
         };
-        let mut controller = build_controller(strategy_config(&setup), setup.robot.clone(), &setup.q0);
+        let mut controller = build_controller(RunModel::new(&setup).strategy, setup.robot.clone(), &setup.q0);
         let measured = Measurement {
             q: setup.q0 + JointVector::repeat(0.01),
             qd: JointVector::repeat(0.05),
@@ -95,15 +95,14 @@ fn ticks_impedance_and_sensing_allocate_nothing() {
             panic!("the bundled LWR has 7 joints")
         };
         let world = World::new(&setup);
-        let impedance = joint_impedance(&setup);
+        let model = RunModel::new(&setup);
         let n = allocations_during(|| {
             for _ in 0..100 {
-                let m = world.measure();
-                std::hint::black_box((world.mechanism_state(), world.grasp_force()));
-                std::hint::black_box(impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
-                let poses = forward_kinematics(&setup.robot, &m.q);
-                let f = estimated_force(&setup.robot, &poses, &m.q, &setup.q0, &setup.stiffness);
-                std::hint::black_box(perpendicular(&f, &Vector3::z()));
+                let sensed = Sensed::new(&model, &world, &setup.q0);
+                let m = &sensed.measured;
+                std::hint::black_box(world.grasp_force());
+                std::hint::black_box(model.impedance.torque(&setup.robot, &m.q, &m.qd, &setup.q0));
+                std::hint::black_box(perpendicular(&sensed.force(), &Vector3::z()));
             }
         });
         assert_eq!(

@@ -19,7 +19,7 @@ fn a_six_joint_arm_lifts_the_vertical_drawer() {
 fn a_six_joint_arm_has_no_null_space_below_exploration_and_orientation() {
     let s = six_joint_setup(&["sim.duration=0.2"]);
     let mut run = mechlab::run::Run::new(&s);
-    let (sample, _) = run.advance();
+    let sample = run.advance().sample;
     let levels = &sample.diagnostics.levels[..sample.diagnostics.level_count];
     let ranks: Vec<usize> = levels.iter().map(|l| l.rank).collect();
     // No joint near a limit; wrench (3), twist about z_ee (1), swing (2) use all six

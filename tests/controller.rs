@@ -10,7 +10,7 @@ use mechlab::control::task::{
     Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
 };
 use mechlab::robot::{AnyRobot, JointVector, RobotModel, Vector6, forward_kinematics, robot_from_urdf};
-use mechlab::run::{Event, NoObserver, Observer, Outcome, Run, StepSample, Summary, run};
+use mechlab::run::{Event, NoObserver, Observer, Outcome, Run, StepSample, Stepped, Summary, run};
 use mechlab::scene::BUNDLED_URDF;
 use mechlab::sim::World;
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
@@ -305,7 +305,7 @@ fn exploration_force_grows_at_kappa_until_the_drawer_moves() {
     let mut checked = 0;
     let mut samples = Vec::new();
     loop {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         if sample.mech_pos > 1e-5 || sample.mech_vel > 1e-3 || end.is_some() {
             break;
         }

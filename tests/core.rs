@@ -6,7 +6,7 @@ mod common;
 use common::{Lcg, mechlab, root, scene, scratch, setup, six_joint_setup};
 use mechlab::control::{ControlError, Controller, Diagnostics, Measurement};
 use mechlab::robot::{JointVector, forward_kinematics, gravity_torques, mass_matrix_diagonal, tcp_jacobian};
-use mechlab::run::Run;
+use mechlab::run::{Run, Stepped};
 use mechlab::scene::Latch;
 use mechlab::setup::Setup;
 use mechlab::sim::World;
@@ -148,7 +148,7 @@ fn gravity_compensated_free_arm_drifts_less_than_a_millimetre_in_five_seconds() 
     let start = forward_kinematics(&s.robot, &s.q0).tcp.translation.vector;
     let mut worst: f64 = 0.0;
     for _ in 0..5000 {
-        let (sample, _) = run.advance();
+        let sample = run.advance().sample;
         worst = worst.max((sample.tcp.translation.vector - start).norm());
     }
     assert!(worst < 1e-3, "the tool point drifted {worst} m");
@@ -165,7 +165,7 @@ fn impedance_estimate_and_measured_grasp_force_balance_the_hanging_drawer() {
     let (mut est, mut meas) = (Vector3::zeros(), Vector3::zeros());
     let n = 500;
     for step in 0..4000 {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         assert!(end.is_none());
         if step >= 4000 - n {
             est += sample.f_est / n as f64;
@@ -186,6 +186,7 @@ fn impedance_estimate_and_measured_grasp_force_balance_the_hanging_drawer() {
 /// Pulls with a constant force F along the start tangent t by keeping
 /// q_v = q + K^-1 J(q)^T [F t; 0] (the force ramps in over 0.5 s); after
 /// `release_after` s it lets go and returns to the start pose, q_v = q0.
+#[derive(Clone)]
 struct ConstantPull {
     wrench: nalgebra::SVector<f64, 6>,
     stiffness: JointVector<NJ>,
@@ -247,7 +248,7 @@ fn pull_on_latch(force: f64, release_after: f64, seconds: f64) -> (f64, f64, f64
     let (mut largest, mut last, mut pull, mut samples) = (0.0f64, 0.0, 0.0, 0.0);
     let window_end = release_after.min(seconds);
     for _ in 0..(seconds / s.scene.sim.dt) as usize {
-        let (sample, _) = run.advance();
+        let sample = run.advance().sample;
         largest = largest.max(sample.mech_pos);
         last = sample.mech_pos;
         if sample.t > window_end - 0.5 && sample.t <= window_end {

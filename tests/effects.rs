@@ -7,7 +7,7 @@ mod common;
 
 use common::{mechlab, scene, setup};
 use mechlab::robot::{JointVector, forward_kinematics, tcp_jacobian};
-use mechlab::run::joint_impedance;
+use mechlab::setup::RunModel;
 use mechlab::sim::World;
 
 /// The step response of joint 7 (the flange) under the joint impedance, grasp
@@ -15,7 +15,7 @@ use mechlab::sim::World;
 /// steps by `step` rad.
 fn joint7_step_response(sets: &[&str], step: f64, seconds: f64) -> Vec<f64> {
     let s = setup("drawer.toml", sets);
-    let law = joint_impedance(&s);
+    let law = RunModel::new(&s).impedance;
     let mut world = World::new(&s);
     world.release_grasp();
     let mut q_v = s.q0;
@@ -296,7 +296,7 @@ fn slip_under(force: f64, sets: &[&str]) -> (f64, f64) {
         .grasp
         .slip
         .map_or(nalgebra::Vector3::y(), |slip| slip.axis.into_inner());
-    let law = joint_impedance(&s);
+    let law = RunModel::new(&s).impedance;
     let mut world = World::new(&s);
     let jacobian = tcp_jacobian(&s.robot, &forward_kinematics(&s.robot, &s.q0));
     let wrench = nalgebra::Vector6::new(bar.x, bar.y, bar.z, 0.0, 0.0, 0.0) * force;

@@ -10,7 +10,8 @@ use mechlab::control::estimator::{EstimatorKind, TangentEstimator};
 use mechlab::control::hierarchy::{PinvSettings, PrioritySolver};
 use mechlab::control::strategy::{NullspaceMode, build_controller};
 use mechlab::robot::{JointVector, forward_kinematics};
-use mechlab::run::{LEVEL_PINV, Outcome, Run, strategy_config};
+use mechlab::run::{Outcome, Run, Stepped};
+use mechlab::setup::{LEVEL_PINV, RunModel};
 use nalgebra::{SMatrix, SVector, Unit, Vector3};
 
 /// The bundled LWR's joint count.
@@ -94,7 +95,7 @@ fn the_joint_limit_level_keeps_q_v_off_the_limits_by_the_margin() {
     let mut run = Run::new(&s);
     let (mut deepest, mut closest) = (f64::INFINITY, f64::INFINITY);
     let outcome = loop {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         for (i, joint) in s.robot.joints.iter().enumerate() {
             let clearance = (joint.upper - sample.q_v[i]).min(sample.q_v[i] - joint.lower);
             deepest = deepest.min(clearance - margin);
@@ -122,7 +123,7 @@ fn virtual_tool_after(scene: &str, sets: &[&str], seconds: f64) -> (Vector3<f64>
     let mut run = Run::new(&s);
     let mut last = None;
     for _ in 0..(seconds / s.scene.sim.dt) as usize {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         assert!(end.is_none(), "{scene} {sets:?}: ended at {} s", sample.t);
         last = Some(sample);
     }
@@ -175,7 +176,7 @@ fn one_tick(modes: [NullspaceMode; 3]) -> ([JointVector<NJ>; 3], JointVector<NJ>
     }
     let (measured, before) = (run.world().measure(), *run.q_v());
     let changes = modes.map(|mode| {
-        let mut config = strategy_config(&s);
+        let mut config = RunModel::new(&s).strategy;
         config.nullspace = mode;
         let mut controller = build_controller(config, s.robot.clone(), &s.q0);
         let mut q_v = before;

@@ -5,7 +5,7 @@ mod common;
 
 use common::oracle::UrdfArm;
 use common::setup;
-use mechlab::run::{NoObserver, Run, Summary, run};
+use mechlab::run::{NoObserver, Run, Stepped, Summary, run};
 use mechlab::scene::{Scene, sweep_overrides};
 use nalgebra::Vector3;
 
@@ -87,7 +87,7 @@ fn the_hierarchys_estimated_f_perp_with_fixed_d_is_what_the_next_instant_senses(
     let mut run = Run::new(&s);
     let mut samples = Vec::new();
     let outcome = loop {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         samples.push(sample);
         if let Some((outcome, _)) = end {
             break outcome;
@@ -134,7 +134,7 @@ fn the_velocity_filter_starting_20_degrees_off_converges_within_2_degrees() {
     let angle = |d: &Vector3<f64>, tangent: &Vector3<f64>| d.angle(tangent).to_degrees();
     let (mut first, mut worst_after_half) = (None, 0f64);
     let last = loop {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         let a = angle(&sample.d, &sample.tangent);
         first.get_or_insert(a);
         if sample.mech_pos >= 0.15 {

@@ -7,7 +7,7 @@ mod common;
 
 use common::oracle::UrdfArm;
 use common::setup;
-use mechlab::run::{Run, StepSample};
+use mechlab::run::{Run, StepSample, Stepped};
 use nalgebra::Vector3;
 
 /// The bundled LWR's joint count.
@@ -27,7 +27,7 @@ fn samples_carry_the_kinematics_of_the_sensed_state() {
         let mut run = Run::new(&s);
         let mut previous: Option<StepSample<NJ>> = None;
         for step in 0..300 {
-            let (sample, end) = run.advance();
+            let Stepped { sample, end, .. } = run.advance();
             assert!(end.is_none(), "{strategy}: the run ended at step {step}");
             let tool = arm.tool(sample.q.as_slice());
             let tcp_error = (tool.translation.vector - sample.tcp.translation.vector).norm()
@@ -67,7 +67,7 @@ fn the_estimate_is_not_the_force_the_controller_has_just_cancelled() {
     let mut run = Run::new(&s);
     let mut samples = Vec::new();
     for _ in 0..2000 {
-        samples.push(run.advance().0);
+        samples.push(run.advance().sample);
     }
     let (mut sum_sq_sample, mut sum_sq_expected) = (0.0, 0.0);
     for pair in samples.windows(2) {

@@ -8,7 +8,7 @@ use common::{scratch, setup, seven};
 use mechlab::commands::prepare;
 use mechlab::control::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch};
 use mechlab::robot::JointVector;
-use mechlab::run::{NoObserver, Outcome, Run, run};
+use mechlab::run::{NoObserver, Outcome, Run, Stepped, run};
 use mechlab::scene::Override;
 use nalgebra::Vector3;
 
@@ -27,7 +27,7 @@ fn a_drawer_pulled_onto_a_joint_limit_ends_blocked_with_the_joint_clear_of_it() 
     let mut run = Run::new(&s);
     let mut closest = f64::INFINITY;
     let (outcome, reason) = loop {
-        let (sample, end) = run.advance();
+        let Stepped { sample, end, .. } = run.advance();
         for (i, joint) in s.robot.joints.iter().enumerate() {
             closest = closest.min(sample.q[i] - joint.lower).min(joint.upper - sample.q[i]);
         }
@@ -87,7 +87,7 @@ fn the_velocity_filter_corrects_a_first_guess_45_degrees_off_on_a_sliding_door()
         let mut run = Run::new(&s);
         let (mut corrected_at, mut worst_after) = (None, 0.0f64);
         let outcome = loop {
-            let (sample, end) = run.advance();
+            let Stepped { sample, end, .. } = run.advance();
             let off = sample.d.angle(&sample.tangent).to_degrees();
             if corrected_at.is_none() && off < 2.0 {
                 corrected_at = Some(sample.t);

@@ -6,22 +6,18 @@
 use rerun::{EntityPath, RecordingStream, RecordingStreamResult, Scalars, SeriesLines};
 
 use super::{ESTIMATED_COLOR, MEASURED_COLOR, TimeIndex};
-use crate::run::StepSample;
+use crate::run::{Column, StepSample};
 
 /// Steps buffered before they are sent.
 const BATCH_STEPS: usize = 4096;
 
-/// One plotted entity: a scalar of each step, or (joint vectors) one line per joint.
+/// One plotted entity: a per-step column (one line, or one per joint), or a
+/// figure of the step that is not a column.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Quantity {
-    FPerpEstimated,
-    FPerpMeasured,
+    Column(Column),
     FAlongDEstimated,
     FAlongDMeasured,
-    Opening,
-    Q,
-    Qv,
-    Tau,
     /// The task error of a priority level (0 = highest).
     TaskError(usize),
 }
@@ -39,14 +35,14 @@ impl Quantity {
     /// The quantities of `cadence` of a step whose controller reports `levels` priority levels.
     fn all(levels: usize, cadence: Cadence) -> Vec<Quantity> {
         let mut all = vec![
-            Quantity::FPerpEstimated,
-            Quantity::FPerpMeasured,
+            Quantity::Column(Column::FPerpEst),
+            Quantity::Column(Column::FPerpMeas),
             Quantity::FAlongDEstimated,
             Quantity::FAlongDMeasured,
-            Quantity::Opening,
-            Quantity::Q,
-            Quantity::Qv,
-            Quantity::Tau,
+            Quantity::Column(Column::MechPos),
+            Quantity::Column(Column::Q),
+            Quantity::Column(Column::Qv),
+            Quantity::Column(Column::Tau),
         ];
         all.extend((0..levels).map(Quantity::TaskError));
         all.retain(|q| q.cadence() == cadence);
@@ -55,21 +51,20 @@ impl Quantity {
 
     fn cadence(self) -> Cadence {
         match self {
-            Quantity::FPerpEstimated | Quantity::FPerpMeasured => Cadence::EveryStep,
+            Quantity::Column(Column::FPerpEst | Column::FPerpMeas) => Cadence::EveryStep,
             _ => Cadence::WithFrames,
         }
     }
 
     fn path(self) -> String {
         match self {
-            Quantity::FPerpEstimated => "/plots/f_perp/estimated".into(),
-            Quantity::FPerpMeasured => "/plots/f_perp/measured".into(),
+            Quantity::Column(Column::FPerpEst) => "/plots/f_perp/estimated".into(),
+            Quantity::Column(Column::FPerpMeas) => "/plots/f_perp/measured".into(),
+            Quantity::Column(Column::MechPos) => "/plots/opening".into(),
+            Quantity::Column(Column::Qv) => "/plots/q_v".into(),
+            Quantity::Column(column) => format!("/plots/{}", column.name()),
             Quantity::FAlongDEstimated => "/plots/f_along_d/estimated".into(),
             Quantity::FAlongDMeasured => "/plots/f_along_d/measured".into(),
-            Quantity::Opening => "/plots/opening".into(),
-            Quantity::Q => "/plots/q".into(),
-            Quantity::Qv => "/plots/q_v".into(),
-            Quantity::Tau => "/plots/tau".into(),
             Quantity::TaskError(level) => format!("/plots/task_error/level_{}", level + 1),
         }
     }
@@ -77,7 +72,7 @@ impl Quantity {
     /// Values per step: one, or one per joint of an arm with `joints` joints.
     fn width(self, joints: usize) -> usize {
         match self {
-            Quantity::Q | Quantity::Qv | Quantity::Tau => joints,
+            Quantity::Column(column) => column.width(joints),
             _ => 1,
         }
     }
@@ -85,15 +80,10 @@ impl Quantity {
     /// Appends the step's `width()` values to `column`.
     fn push_values<const N: usize>(self, s: &StepSample<N>, column: &mut Vec<f64>) {
         let scalar = match self {
-            Quantity::FPerpEstimated => s.f_perp_est,
-            Quantity::FPerpMeasured => s.f_perp_meas,
+            Quantity::Column(c) => return c.push_values(s, column),
             Quantity::FAlongDEstimated => s.f_est.dot(&s.d),
             Quantity::FAlongDMeasured => s.f_meas.dot(&s.d),
-            Quantity::Opening => s.mech_pos,
             Quantity::TaskError(level) => s.diagnostics.levels[level].error,
-            Quantity::Q => return column.extend(s.q.iter()),
-            Quantity::Qv => return column.extend(s.q_v.iter()),
-            Quantity::Tau => return column.extend(s.tau.iter()),
         };
         column.push(scalar);
     }
@@ -102,12 +92,17 @@ impl Quantity {
     fn style(self, joints: usize) -> SeriesLines {
         let names = |name: &str| SeriesLines::new().with_names([name.to_string()]);
         match self {
-            Quantity::FPerpEstimated | Quantity::FAlongDEstimated => names("estimated").with_colors([ESTIMATED_COLOR]),
-            Quantity::FPerpMeasured | Quantity::FAlongDMeasured => names("measured").with_colors([MEASURED_COLOR]),
-            Quantity::Opening => names("opening"),
-            Quantity::Q | Quantity::Qv | Quantity::Tau => {
+            Quantity::Column(Column::FPerpEst) | Quantity::FAlongDEstimated => {
+                names("estimated").with_colors([ESTIMATED_COLOR])
+            }
+            Quantity::Column(Column::FPerpMeas) | Quantity::FAlongDMeasured => {
+                names("measured").with_colors([MEASURED_COLOR])
+            }
+            Quantity::Column(Column::MechPos) => names("opening"),
+            Quantity::Column(Column::Q | Column::Qv | Column::Qd | Column::Tau) => {
                 SeriesLines::new().with_names((1..=joints).map(|j| format!("joint {j}")))
             }
+            Quantity::Column(column) => names(column.name()),
             Quantity::TaskError(level) => names(&format!("level {}", level + 1)),
         }
     }

@@ -114,6 +114,41 @@ pub struct World<const N: usize> {
     sensing: Option<Sensing<N>>,
 }
 
+impl<const N: usize> Clone for World<N> {
+    /// A copy that steps on exactly as the original. Rapier's pipelines hold only
+    /// workspace and start afresh (what the last step quarantined is not copied).
+    fn clone(&self) -> Self {
+        let p = &self.physics;
+        World {
+            physics: PhysicsWorld {
+                gravity: p.gravity,
+                integration_parameters: p.integration_parameters,
+                islands: p.islands.clone(),
+                broad_phase: p.broad_phase.clone(),
+                narrow_phase: p.narrow_phase.clone(),
+                bodies: p.bodies.clone(),
+                colliders: p.colliders.clone(),
+                impulse_joints: p.impulse_joints.clone(),
+                multibody_joints: p.multibody_joints.clone(),
+                soft_bodies: p.soft_bodies.clone(),
+                ccd_solver: p.ccd_solver.clone(),
+                ..PhysicsWorld::default()
+            },
+            base: self.base,
+            links: self.links,
+            joints: self.joints,
+            joint_axes: self.joint_axes,
+            mechanism: self.mechanism,
+            latch: self.latch,
+            grasp: self.grasp,
+            slip: self.slip,
+            dt: self.dt,
+            joint_rates: self.joint_rates,
+            sensing: self.sensing.clone(),
+        }
+    }
+}
+
 /// Rapier mass properties of a body: centre of mass in its frame, mass, and inertia tensor
 /// about the centre of mass in its axes. A tensor diagonal in the body's axes keeps them
 /// as principal axes; the eigen solve would pick an arbitrary frame among equal moments.

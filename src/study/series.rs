@@ -8,11 +8,14 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
-use crate::run::{Observer, StepSample, Summary};
+use crate::run::{Column, Observer, StepSample, Summary, columns};
 use crate::sim::World;
 use crate::study::store::{SERIES, open_study_file};
 
-/// One row of `series/<run>.csv`.
+/// The columns of `series/<run>.csv`.
+pub const SERIES_COLUMNS: [Column; 4] = [Column::T, Column::FPerpEst, Column::FPerpMeas, Column::MechPos];
+
+/// One row of `series/<run>.csv` as read back: its fields are [`SERIES_COLUMNS`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SeriesRow {
     pub t: f64,
@@ -29,6 +32,10 @@ pub fn series_path(dir: &Path, run: usize) -> PathBuf {
 /// Writes a run's series as it goes (an [`Observer`]).
 pub struct SeriesWriter {
     csv: csv::Writer<BufWriter<File>>,
+    /// Whether the header is written (with the first row).
+    started: bool,
+    /// The values of the row being written.
+    row: Vec<f64>,
 }
 
 impl SeriesWriter {
@@ -37,18 +44,20 @@ impl SeriesWriter {
         std::fs::create_dir_all(path.parent().expect("series files live in a folder"))?;
         Ok(SeriesWriter {
             csv: csv::Writer::from_writer(BufWriter::new(File::create(path)?)),
+            started: false,
+            row: Vec::with_capacity(SERIES_COLUMNS.len()),
         })
     }
 }
 
 impl<const N: usize> Observer<N> for SeriesWriter {
     fn step(&mut self, s: &StepSample<N>, _world: &World<N>) -> std::io::Result<()> {
-        self.csv.serialize(SeriesRow {
-            t: s.t,
-            f_perp_est: s.f_perp_est,
-            f_perp_meas: s.f_perp_meas,
-            mech_pos: s.mech_pos,
-        })?;
+        if !self.started {
+            self.csv.write_record(columns::header(&SERIES_COLUMNS, N))?;
+            self.started = true;
+        }
+        columns::row(&SERIES_COLUMNS, s, &mut self.row);
+        self.csv.serialize(&self.row)?;
         Ok(())
     }
 
@@ -66,4 +75,24 @@ pub fn read_series(dir: &Path, run: usize) -> Result<Vec<SeriesRow>, InputError>
         .deserialize()
         .collect::<Result<Vec<SeriesRow>, _>>()
         .map_err(|e| problem(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rows_read_back_are_the_series_columns() {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.serialize(SeriesRow {
+            t: 0.0,
+            f_perp_est: 0.0,
+            f_perp_meas: 0.0,
+            mech_pos: 0.0,
+        })
+        .unwrap();
+        let written = String::from_utf8(csv.into_inner().unwrap()).unwrap();
+        let header = written.lines().next().unwrap();
+        assert_eq!(header, columns::header(&SERIES_COLUMNS, 7).join(","));
+    }
 }

@@ -77,17 +77,39 @@ pub enum ControlError {
 }
 
 /// A set-point generator for an indirect-force-controlled (joint-impedance) robot.
-pub trait Controller<const N: usize>: Send {
+pub trait Controller<const N: usize>: Send + CloneController<N> {
     /// One control period: reads the measurement and updates the virtual configuration q_v.
     fn tick(&mut self, measured: &Measurement<N>, q_v: &mut JointVector<N>) -> Result<(), ControlError>;
 
+    /// The same period with the kinematics at (measured q, q_v) already evaluated,
+    /// as [`task::TaskContext::new`] gives them with the controller's stiffness and
+    /// pseudo-inverse settings, so that the loop's force estimate and the tick share them.
+    fn tick_with(
+        &mut self,
+        measured: &Measurement<N>,
+        _kinematics: &task::TaskContext<N>,
+        q_v: &mut JointVector<N>,
+    ) -> Result<(), ControlError> {
+        self.tick(measured, q_v)
+    }
+
     /// What the last tick did.
     fn diagnostics(&self) -> &Diagnostics;
+}
 
-    /// The kinematics the last tick evaluated (tool pose, Jacobian and its transposed
-    /// pseudo-inverse at the measured q), read-only, so that the loop need not compute
-    /// them again; `None` for a controller that evaluates none.
-    fn context(&self) -> Option<&task::TaskContext<N>> {
-        None
+/// A boxed copy of a controller, its state included (a run's snapshot holds one).
+pub trait CloneController<const N: usize> {
+    fn clone_boxed(&self) -> Box<dyn Controller<N>>;
+}
+
+impl<const N: usize, T: Controller<N> + Clone + 'static> CloneController<N> for T {
+    fn clone_boxed(&self) -> Box<dyn Controller<N>> {
+        Box::new(self.clone())
+    }
+}
+
+impl<const N: usize> Clone for Box<dyn Controller<N>> {
+    fn clone(&self) -> Self {
+        (**self).clone_boxed()
     }
 }

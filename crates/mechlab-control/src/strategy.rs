@@ -99,6 +99,7 @@ pub fn build_controller<const N: usize>(
 }
 
 /// `hold`: q_v never moves.
+#[derive(Clone)]
 struct HoldController {
     diagnostics: Diagnostics,
 }
@@ -114,6 +115,7 @@ impl<const N: usize> Controller<N> for HoldController {
 }
 
 /// Explores along the estimated tangent d with growing force (hierarchical or conflicting).
+#[derive(Clone)]
 pub struct ConstrainedManipulation<const N: usize> {
     config: StrategyConfig<N>,
     model: Arc<RobotModel<N>>,
@@ -130,8 +132,6 @@ pub struct ConstrainedManipulation<const N: usize> {
     /// The pull along d the exploration has built up, sigma_1d . d of the last tick [N].
     pull: Option<f64>,
     diagnostics: Diagnostics,
-    /// What the last tick evaluated (see [`Controller::context`]).
-    context: Option<TaskContext<N>>,
 }
 
 impl<const N: usize> ConstrainedManipulation<N> {
@@ -150,7 +150,6 @@ impl<const N: usize> ConstrainedManipulation<N> {
             progress: ProgressWatch::new(config.blocked),
             t: 0.0,
             held: None,
-            context: None,
             pull: None,
             initial_rotation,
             config,
@@ -336,9 +335,17 @@ impl<const N: usize> ConstrainedManipulation<N> {
 
 impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
     fn tick(&mut self, measured: &Measurement<N>, q_v: &mut JointVector<N>) -> Result<(), ControlError> {
-        self.context = None;
         let ctx = TaskContext::new(&self.model, &measured.q, q_v, &self.config.stiffness, &self.config.pinv)?;
-        self.context = Some(ctx);
+        self.tick_with(measured, &ctx, q_v)
+    }
+
+    fn tick_with(
+        &mut self,
+        measured: &Measurement<N>,
+        ctx: &TaskContext<N>,
+        q_v: &mut JointVector<N>,
+    ) -> Result<(), ControlError> {
+        debug_assert!(ctx.q == measured.q && ctx.q_v == *q_v, "kinematics of another state");
         let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
         self.diagnostics.direction = d;
@@ -361,9 +368,9 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         }
         self.t += self.config.dt;
         match self.config.kind {
-            StrategyKind::Conflicting => self.conflicting_update(&ctx, &d, q_v)?,
+            StrategyKind::Conflicting => self.conflicting_update(ctx, &d, q_v)?,
             _ => {
-                let rate = self.limited_rate(&ctx, &d)?;
+                let rate = self.limited_rate(ctx, &d)?;
                 *q_v += rate * self.config.dt;
             }
         }
@@ -372,10 +379,6 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
 
     fn diagnostics(&self) -> &Diagnostics {
         &self.diagnostics
-    }
-
-    fn context(&self) -> Option<&TaskContext<N>> {
-        self.context.as_ref()
     }
 }
 
