@@ -11,17 +11,20 @@ use mechlab::setup::Setup;
 /// The bundled LWR's joint count.
 const NJ: usize = 7;
 
-/// A hierarchical opening with noisy, delayed encoders and a grasp that slips:
-/// state in the controller, the sensing and the grasp besides the physics.
-fn eventful() -> Setup<NJ> {
-    setup(
-        "drawer.toml",
-        &[
-            "sensing.delay=1",
-            "sensing.encoder_noise=1e-5",
-            "grasp.slip.friction=0.5",
-        ],
-    )
+/// Hierarchical openings with ideal sensing, and with noisy, delayed encoders and
+/// a grasp that slips: state in the controller, the sensing and the grasp besides the physics.
+fn scenes() -> [Setup<NJ>; 2] {
+    [
+        setup("drawer.toml", &[]),
+        setup(
+            "drawer.toml",
+            &[
+                "sensing.delay=1",
+                "sensing.encoder_noise=1e-5",
+                "grasp.slip.friction=0.5",
+            ],
+        ),
+    ]
 }
 
 /// What one step gave: every column as bits, the controller's diagnostics, and the end.
@@ -40,38 +43,40 @@ fn steps(run: &mut Run<NJ>, n: usize) -> Vec<Record> {
 
 #[test]
 fn a_reset_run_steps_as_a_fresh_one() {
-    let s = eventful();
-    let mut fresh = Run::new(&s);
-    let expected = steps(&mut fresh, 500);
-    let mut reset = Run::new(&s);
-    steps(&mut reset, 300);
-    reset.reset();
-    assert_eq!(*reset.q_v(), s.q0, "q_v back at q0");
-    assert_eq!(steps(&mut reset, 500), expected);
-    assert_eq!(
-        reset.summary(Outcome::Timeout, None, 0.0),
-        fresh.summary(Outcome::Timeout, None, 0.0)
-    );
-    reset.reset();
-    assert_eq!(reset.advance().sample.step, 0, "the step count starts again");
+    for s in scenes() {
+        let mut fresh = Run::new(&s);
+        let expected = steps(&mut fresh, 500);
+        let mut reset = Run::new(&s);
+        steps(&mut reset, 300);
+        reset.reset();
+        assert_eq!(*reset.q_v(), s.q0, "q_v back at q0");
+        assert_eq!(steps(&mut reset, 500), expected);
+        assert_eq!(
+            reset.summary(Outcome::Timeout, None, 0.0),
+            fresh.summary(Outcome::Timeout, None, 0.0)
+        );
+        reset.reset();
+        assert_eq!(reset.advance().sample.step, 0, "the step count starts again");
+    }
 }
 
 #[test]
 fn a_run_restored_from_a_snapshot_steps_as_the_uninterrupted_one() {
-    let s = eventful();
-    let mut uninterrupted = Run::new(&s);
-    steps(&mut uninterrupted, 300);
-    let expected = steps(&mut uninterrupted, 500);
+    for s in scenes() {
+        let mut uninterrupted = Run::new(&s);
+        steps(&mut uninterrupted, 300);
+        let expected = steps(&mut uninterrupted, 500);
 
-    let mut run = Run::new(&s);
-    steps(&mut run, 300);
-    let snapshot = run.snapshot();
-    let first = steps(&mut run, 500);
-    assert_eq!(first, expected, "taking a snapshot changes nothing");
-    run.restore(&snapshot);
-    assert_eq!(steps(&mut run, 500), expected, "restored at step 300");
-    assert_eq!(
-        run.summary(Outcome::Timeout, None, 0.0),
-        uninterrupted.summary(Outcome::Timeout, None, 0.0)
-    );
+        let mut run = Run::new(&s);
+        steps(&mut run, 300);
+        let snapshot = run.snapshot();
+        let first = steps(&mut run, 500);
+        assert_eq!(first, expected, "taking a snapshot changes nothing");
+        run.restore(&snapshot);
+        assert_eq!(steps(&mut run, 500), expected, "restored at step 300");
+        assert_eq!(
+            run.summary(Outcome::Timeout, None, 0.0),
+            uninterrupted.summary(Outcome::Timeout, None, 0.0)
+        );
+    }
 }

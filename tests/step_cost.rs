@@ -1,7 +1,7 @@
-//! What the step loop reuses instead of computing twice gives what an independent
-//! computation gives: the tool pose and the force estimate of every sample,
-//! against the URDF's own kinematics (tests/common/oracle.rs), with the
-//! controller's kinematics (hierarchical) and without (hold).
+//! What the step loop evaluates once and shares with the controller gives what an
+//! independent computation gives: the tool pose and the force estimate of every
+//! sample, against the URDF's own kinematics (tests/common/oracle.rs), with a
+//! controller that reuses them (hierarchical) and one that does not (hold).
 
 mod common;
 
