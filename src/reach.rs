@@ -7,9 +7,9 @@
 
 use std::fmt;
 
-use nalgebra::{Isometry3, Matrix6, SMatrix, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
-use crate::robot::{JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use crate::robot::{JointVector, PoseIkFailure, PoseIkOptions, RobotModel, forward_kinematics, solve_tool_pose};
 use crate::scene::{Mechanism, MechanismKind};
 
 /// How closely the opening path is followed.
@@ -116,13 +116,6 @@ pub fn manipulability<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>)
     crate::robot::start_quality(robot, q).manipulability
 }
 
-/// Smallest distance of a joint of `q` from its limits, and that joint.
-fn limit_margin<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>) -> (f64, usize) {
-    (0..N)
-        .map(|i| ((q[i] - robot.joints[i].lower).min(robot.joints[i].upper - q[i]), i))
-        .fold((f64::INFINITY, 0), |best, m| if m.0 < best.0 { m } else { best })
-}
-
 /// Follows the opening from closed (at `q0`, the tool on the handle) to `opening`
 /// with a rigid grasp: the tool pose at x is the start pose moved by the mechanism.
 /// Checks points at most `options.max_step` of handle travel apart.
@@ -135,7 +128,7 @@ pub fn follow_opening<const N: usize>(
 ) -> Result<PathReach, PathFailure> {
     let fail = |opening: f64, problem| Err(PathFailure { opening, problem });
     let start = forward_kinematics(robot, q0).tcp;
-    let (mut margin, joint) = limit_margin(robot, q0);
+    let (mut margin, joint) = robot.least_limit_distance(q0);
     if margin < options.limit_margin {
         return fail(0.0, PathProblem::JointLimit { joint });
     }
@@ -144,12 +137,29 @@ pub fn follow_opening<const N: usize>(
         return fail(0.0, PathProblem::Singular { manipulability: lowest });
     }
     let intervals = (handle_travel(mechanism, opening) / options.max_step).ceil().max(1.0) as usize;
+    let ik_options = PoseIkOptions {
+        max_iterations: options.max_iterations,
+        tolerance: options.tolerance,
+        limit_margin: options.limit_margin,
+    };
     let mut q = *q0;
     for k in 1..=intervals {
         let x = opening * k as f64 / intervals as f64;
         let target = mechanism_motion(mechanism, x) * start;
-        q = track(robot, &q, &target, options).map_err(|problem| PathFailure { opening: x, problem })?;
-        let (m, joint) = limit_margin(robot, &q);
+        q = solve_tool_pose(robot, &q, &target, &ik_options).map_err(|failure| PathFailure {
+            opening: x,
+            problem: match failure {
+                PoseIkFailure::JointLimit { joint } => PathProblem::JointLimit { joint },
+                PoseIkFailure::OutOfReach {
+                    position_error,
+                    angle_error,
+                } => PathProblem::OutOfReach {
+                    position_error,
+                    angle_error,
+                },
+            },
+        })?;
+        let (m, joint) = robot.least_limit_distance(&q);
         if m < options.limit_margin {
             return fail(x, PathProblem::JointLimit { joint });
         }
@@ -165,56 +175,4 @@ pub fn follow_opening<const N: usize>(
         limit_margin: margin,
         manipulability: lowest,
     })
-}
-
-/// Damped least-squares steps from `seed` to the tool pose `target`, the joints
-/// kept inside their limits (less the margin) and drawn towards mid-range in the
-/// null space of the tool Jacobian.
-fn track<const N: usize>(
-    robot: &RobotModel<N>,
-    seed: &JointVector<N>,
-    target: &Isometry3<f64>,
-    options: &PathOptions,
-) -> Result<JointVector<N>, PathProblem> {
-    // Small, so that the centering leaks little into the tool pose (the damped
-    // projector's leak grows with DAMPING^2); near singularities the step cap holds.
-    const DAMPING: f64 = 1e-3;
-    const CENTERING_GAIN: f64 = 0.05;
-    const MAX_JOINT_STEP: f64 = 0.1;
-    let lower = robot.lower_limits().add_scalar(options.limit_margin);
-    let upper = robot.upper_limits().add_scalar(-options.limit_margin);
-    let mid = robot.mid_range();
-    let mut q = *seed;
-    let mut errors = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..options.max_iterations {
-        let poses = forward_kinematics(robot, &q);
-        let position_error = target.translation.vector - poses.tcp.translation.vector;
-        let rotation_error = (target.rotation * poses.tcp.rotation.inverse()).scaled_axis();
-        errors = (position_error.norm(), rotation_error.norm());
-        if errors.0 < options.tolerance && errors.1 < options.tolerance {
-            return Ok(q);
-        }
-        let jac = tcp_jacobian(robot, &poses);
-        let mut error = Vector6::zeros();
-        error.fixed_rows_mut::<3>(0).copy_from(&position_error);
-        error.fixed_rows_mut::<3>(3).copy_from(&rotation_error);
-        let Some(gram) = (jac * jac.transpose() + Matrix6::identity() * DAMPING.powi(2)).cholesky() else {
-            break;
-        };
-        let null_projector = SMatrix::<f64, N, N>::identity() - jac.transpose() * gram.solve(&jac);
-        let mut step: JointVector<N> =
-            jac.transpose() * gram.solve(&error) + null_projector * (mid - q) * CENTERING_GAIN;
-        let largest = step.amax();
-        if largest > MAX_JOINT_STEP {
-            step *= MAX_JOINT_STEP / largest;
-        }
-        q = (q + step).sup(&lower).inf(&upper);
-    }
-    match (0..N).find(|&i| q[i] <= lower[i] || q[i] >= upper[i]) {
-        Some(joint) => Err(PathProblem::JointLimit { joint }),
-        None => Err(PathProblem::OutOfReach {
-            position_error: errors.0,
-            angle_error: errors.1,
-        }),
-    }
 }

@@ -1,9 +1,11 @@
-//! Damped least-squares inverse kinematics for a tool-point position and tool
-//! z-axis direction (the rotation about that axis stays free and follows the seed).
+//! Damped least-squares inverse kinematics, one step rule for two targets: a
+//! tool-point position with a tool z-axis direction (the rotation about that
+//! axis stays free and follows the seed), and a full tool pose followed with
+//! joint centering in the null space.
 
-use nalgebra::{Matrix6, Unit, Vector3};
+use nalgebra::{Isometry3, Matrix6, SMatrix, Unit, Vector3};
 
-use super::model::{JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use super::model::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
 
 /// Where the tool point should be and where its z axis should point.
 #[derive(Clone, Copy, Debug)]
@@ -91,13 +93,9 @@ pub fn solve_tool_target<const N: usize>(
         let mut error = Vector6::zeros();
         error.fixed_rows_mut::<3>(0).copy_from(&position_error);
         error.fixed_rows_mut::<3>(3).copy_from(&swing);
-        let gram = jac * jac.transpose() + Matrix6::identity() * options.damping.powi(2);
-        let Some(chol) = gram.cholesky() else { break };
-        let mut step: JointVector<N> = jac.transpose() * chol.solve(&error);
-        let largest = step.amax();
-        if largest > options.max_step {
-            step *= options.max_step / largest;
-        }
+        let Some(step) = damped_step(&jac, &error, options.damping, None, options.max_step) else {
+            break;
+        };
         q = (q + step).sup(&lower).inf(&upper);
     }
     Err(IkFailure {
@@ -105,4 +103,93 @@ pub fn solve_tool_target<const N: usize>(
         angle_error: errors.1,
         q,
     })
+}
+
+/// One damped least-squares step J^T (J J^T + damping^2 I)^-1 error, plus
+/// `null_pull` (a direction and its gain) projected into the null space of the damped inverse, scaled so
+/// that no joint moves more than `max_step` [rad]. `None` when J J^T + damping^2 I
+/// cannot be factored (a non-finite Jacobian).
+fn damped_step<const N: usize>(
+    jac: &Jacobian<N>,
+    error: &Vector6,
+    damping: f64,
+    null_pull: Option<(JointVector<N>, f64)>,
+    max_step: f64,
+) -> Option<JointVector<N>> {
+    let gram = (jac * jac.transpose() + Matrix6::identity() * damping.powi(2)).cholesky()?;
+    let mut step: JointVector<N> = jac.transpose() * gram.solve(error);
+    if let Some((direction, gain)) = null_pull {
+        let null_projector = SMatrix::<f64, N, N>::identity() - jac.transpose() * gram.solve(jac);
+        step += null_projector * direction * gain;
+    }
+    let largest = step.amax();
+    if largest > max_step {
+        step *= max_step / largest;
+    }
+    Some(step)
+}
+
+/// How [`solve_tool_pose`] iterates.
+#[derive(Clone, Copy, Debug)]
+pub struct PoseIkOptions {
+    pub max_iterations: usize,
+    /// Converged once the position error [m] and the rotation error [rad] are both below this.
+    pub tolerance: f64,
+    /// The solution must stay this far inside the joint limits [rad].
+    pub limit_margin: f64,
+}
+
+/// Why [`solve_tool_pose`] did not converge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PoseIkFailure {
+    /// Joint `joint` (0-based) ended on its limit (less the margin).
+    JointLimit { joint: usize },
+    /// The closest the solver came.
+    OutOfReach { position_error: f64, angle_error: f64 },
+}
+
+/// Damped least-squares steps from `seed` to the tool pose `target`, the joints
+/// kept inside their limits (less the margin) and drawn towards mid-range in the
+/// null space of the tool Jacobian: a continuation step along a path of poses.
+pub fn solve_tool_pose<const N: usize>(
+    model: &RobotModel<N>,
+    seed: &JointVector<N>,
+    target: &Isometry3<f64>,
+    options: &PoseIkOptions,
+) -> Result<JointVector<N>, PoseIkFailure> {
+    // Small, so that the centering leaks little into the tool pose (the damped
+    // projector's leak grows with DAMPING^2); near singularities the step cap holds.
+    const DAMPING: f64 = 1e-3;
+    const CENTERING_GAIN: f64 = 0.05;
+    const MAX_JOINT_STEP: f64 = 0.1;
+    let lower = model.lower_limits().add_scalar(options.limit_margin);
+    let upper = model.upper_limits().add_scalar(-options.limit_margin);
+    let mid = model.mid_range();
+    let mut q = *seed;
+    let mut errors = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..options.max_iterations {
+        let poses = forward_kinematics(model, &q);
+        let position_error = target.translation.vector - poses.tcp.translation.vector;
+        let rotation_error = (target.rotation * poses.tcp.rotation.inverse()).scaled_axis();
+        errors = (position_error.norm(), rotation_error.norm());
+        if errors.0 < options.tolerance && errors.1 < options.tolerance {
+            return Ok(q);
+        }
+        let jac = tcp_jacobian(model, &poses);
+        let mut error = Vector6::zeros();
+        error.fixed_rows_mut::<3>(0).copy_from(&position_error);
+        error.fixed_rows_mut::<3>(3).copy_from(&rotation_error);
+        let centering = Some((mid - q, CENTERING_GAIN));
+        let Some(step) = damped_step(&jac, &error, DAMPING, centering, MAX_JOINT_STEP) else {
+            break;
+        };
+        q = (q + step).sup(&lower).inf(&upper);
+    }
+    match (0..N).find(|&i| q[i] <= lower[i] || q[i] >= upper[i]) {
+        Some(joint) => Err(PoseIkFailure::JointLimit { joint }),
+        None => Err(PoseIkFailure::OutOfReach {
+            position_error: errors.0,
+            angle_error: errors.1,
+        }),
+    }
 }

@@ -8,7 +8,10 @@ mod mesh;
 mod model;
 mod start;
 
-pub use ik::{IkFailure, IkOptions, ToolTarget, rotation_between, solve_tool_target};
+pub use ik::{
+    IkFailure, IkOptions, PoseIkFailure, PoseIkOptions, ToolTarget, rotation_between, solve_tool_pose,
+    solve_tool_target,
+};
 pub use mesh::TriangleMesh;
 pub use model::*;
 pub use start::{StartCriteria, StartFailure, StartQuality, start_candidates, start_quality};

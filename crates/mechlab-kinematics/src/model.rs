@@ -248,6 +248,20 @@ impl<const N: usize> RobotModel<N> {
         JointVector::from_fn(|i, _| self.joints[i].velocity)
     }
 
+    /// The distance of each joint of `q` from its nearer limit [rad]; infinite for a continuous joint.
+    pub fn limit_distances(&self, q: &JointVector<N>) -> JointVector<N> {
+        JointVector::from_fn(|i, _| (q[i] - self.joints[i].lower).min(self.joints[i].upper - q[i]))
+    }
+
+    /// The least of [`Self::limit_distances`] and its joint (0-based): infinite (and joint 0)
+    /// when no joint has limits.
+    pub fn least_limit_distance(&self, q: &JointVector<N>) -> (f64, usize) {
+        let distances = self.limit_distances(q);
+        (0..N)
+            .map(|i| (distances[i], i))
+            .fold((f64::INFINITY, 0), |best, m| if m.0 < best.0 { m } else { best })
+    }
+
     /// Whether every joint of `q` lies within its limits (with `margin` rad inside).
     pub fn within_limits(&self, q: &JointVector<N>, margin: f64) -> bool {
         (0..N).all(|i| q[i] >= self.joints[i].lower + margin && q[i] <= self.joints[i].upper - margin)

@@ -46,10 +46,7 @@ impl StartQuality {
 
 /// The quality of configuration `q`.
 pub fn start_quality<const N: usize>(model: &RobotModel<N>, q: &JointVector<N>) -> StartQuality {
-    let limit_margin = (0..N)
-        .filter(|&i| model.is_limited(i))
-        .map(|i| (q[i] - model.joints[i].lower).min(model.joints[i].upper - q[i]))
-        .fold(f64::INFINITY, f64::min);
+    let (limit_margin, _) = model.least_limit_distance(q);
     let jacobian = tcp_jacobian(model, &forward_kinematics(model, q));
     let gram: Matrix6<f64> = jacobian * jacobian.transpose();
     let manipulability = gram.cholesky().map_or(0.0, |c| c.l_dirty().diagonal().product());
