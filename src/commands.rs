@@ -1,12 +1,13 @@
 //! What the `mechlab` subcommands do; `main.rs` only parses arguments.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::InputError;
+use crate::exit::{Exit, emit, report_input_error, report_output_error};
 use crate::files::{NamedPath, check_outputs};
-pub use crate::interrupt::{interrupt_flag, interrupted_exit_code};
+use crate::interrupt::interrupt_flag;
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::robot::{PackagePath, mesh_files, resolve, shape_files};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
@@ -15,33 +16,6 @@ use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
 use crate::trace::TraceWriter;
 use crate::with_setup;
-
-/// Exit code of a run that opened its mechanism (sweep: every run opened).
-pub const EXIT_OPENED: i32 = 0;
-/// Exit code of a run that ended without opening.
-pub const EXIT_NOT_OPENED: i32 = 1;
-/// Exit code of invalid input or usage.
-pub const EXIT_INPUT: i32 = 2;
-/// Exit code when an output could not be written in full (disk full, device
-/// error); after a signal it is 128 + its number, see [`interrupted_exit_code`].
-pub const EXIT_OUTPUT: i32 = 3;
-
-/// Writes a line to stdout; a reader that closed the pipe (`| head`) is not an error.
-pub fn emit(text: &str) {
-    let _ = writeln!(std::io::stdout().lock(), "{text}");
-}
-
-/// Prints an input error in the contract's format and gives its exit code.
-pub fn report_input_error(error: &InputError) -> i32 {
-    eprintln!("error: {error}");
-    EXIT_INPUT
-}
-
-/// Prints a failed output (`error: <path>: <flag>: <reason>`) and gives its exit code.
-pub fn report_output_error(error: &InputError) -> i32 {
-    eprintln!("error: {error}");
-    EXIT_OUTPUT
-}
 
 /// Parses `--set KEY=VALUE` arguments; a malformed one names the scene file.
 pub fn parse_overrides(scene: &Path, sets: &[String]) -> Result<Vec<Override>, InputError> {
@@ -245,8 +219,8 @@ pub fn describe(summary: &Summary) -> String {
     )
 }
 
-/// `mechlab run`: returns the exit code.
-pub fn run_command(args: &RunArgs) -> i32 {
+/// `mechlab run`.
+pub fn run_command(args: &RunArgs) -> Exit {
     // From here on a signal ends the run cleanly instead of killing it.
     let interrupt = interrupt_flag();
     match parse_overrides(&args.scene, &args.sets).and_then(|o| prepare(&args.scene, &o)) {
@@ -255,8 +229,8 @@ pub fn run_command(args: &RunArgs) -> i32 {
     }
 }
 
-/// `mechlab run` of a set-up scene: the outputs, the run, the summary; returns the exit code.
-fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &AtomicBool) -> i32 {
+/// `mechlab run` of a set-up scene: the outputs, the run, the summary.
+fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &AtomicBool) -> Exit {
     // Check every output before creating any, so that a bad one leaves nothing behind.
     let rate = args.record_rate.unwrap_or(DEFAULT_RATE_HZ);
     if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
@@ -308,17 +282,15 @@ fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &At
         emit(&describe(&summary));
     }
     if interrupt.load(Ordering::SeqCst) {
-        interrupted_exit_code()
-    } else if summary.outcome == Outcome::Opened {
-        EXIT_OPENED
+        Exit::interrupted()
     } else {
-        EXIT_NOT_OPENED
+        Exit::of_runs(summary.outcome == Outcome::Opened)
     }
 }
 
-/// `mechlab check`: validates every scene; returns the exit code.
-pub fn check_command(scenes: &[PathBuf]) -> i32 {
-    let mut code = EXIT_OPENED;
+/// `mechlab check`: validates every scene.
+pub fn check_command(scenes: &[PathBuf]) -> Exit {
+    let mut code = Exit::Done;
     for scene in scenes {
         match prepare(scene, &[]) {
             Ok(setup) => emit(&format!(

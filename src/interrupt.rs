@@ -34,10 +34,7 @@ pub fn interrupt_flag() -> &'static AtomicBool {
     &INTERRUPTED
 }
 
-/// The exit code after an interruption: 128 + the signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
-pub fn interrupted_exit_code() -> i32 {
-    128 + match RECEIVED.load(Ordering::SeqCst) {
-        0 => Signal::SIGINT as i32,
-        signal => signal,
-    }
+/// The first signal received (SIGINT before any).
+pub fn received() -> Signal {
+    Signal::try_from(RECEIVED.load(Ordering::SeqCst)).unwrap_or(Signal::SIGINT)
 }

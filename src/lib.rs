@@ -5,8 +5,10 @@
 pub mod commands;
 pub use mechlab_control as control;
 pub use mechlab_input as error;
+pub mod exit;
 pub mod files;
 pub mod interrupt;
+pub mod random;
 pub mod reach;
 pub mod record;
 pub mod robot;

@@ -1,13 +1,18 @@
 //! The `mechlab` command line (interface.md section 2). Thin: parsing only.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{CommandFactory, Parser, Subcommand};
 use mechlab::commands::{self, RunArgs};
-use mechlab::study::generate::{GenerateArgs, generate_command};
+use mechlab::error::InputError;
+use mechlab::exit::{Exit, report_input_error};
+use mechlab::study::generate::{Class, GenerateArgs, generate_command};
 use mechlab::study::merge::{MergeArgs, merge_command};
+use mechlab::study::plan::Shard;
 use mechlab::study::report::{ReportArgs, report_command};
-use mechlab::study::suite::{SuiteArgs, suite_command};
+use mechlab::study::suite::{COMMAND_LINE, SuiteArgs, suite_command};
 use mechlab::study::sweep::{SweepArgs, sweep_command};
 
 #[derive(Parser)]
@@ -69,8 +74,8 @@ enum Command {
         out: Option<PathBuf>,
         /// Run only shard K of N: runs K, K + N, K + 2N, ... of the product (0 <= K < N).
         /// On a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
-        shard: Option<String>,
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true, value_parser = Shard::parse)]
+        shard: Option<Shard>,
     },
     /// Write random scene files of household mechanisms (drawers, doors and lids, sliding
     /// doors, latched doors) that the bundled LWR can reach and follow while opening.
@@ -88,8 +93,8 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Classes to draw, in turn: drawer, door, sliding_door, latched_door [default: all].
-        #[arg(long, value_name = "CLASS,...")]
-        kind: Option<String>,
+        #[arg(long, value_name = "CLASS,...", value_delimiter = ',', value_parser = Class::parse)]
+        kind: Vec<Class>,
     },
     /// Run many scenes in parallel and summarise them per class.
     ///
@@ -112,8 +117,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Run only shard K of N: scenes K, K + N, K + 2N, ... (0 <= K < N).
-        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
-        shard: Option<String>,
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true, value_parser = Shard::parse)]
+        shard: Option<Shard>,
     },
     /// Join the shard directories of one sweep or one suite into one, as if run on one machine.
     Merge {
@@ -138,9 +143,16 @@ enum Command {
     },
 }
 
-fn main() {
-    let cli = Cli::parse();
-    let code = match cli.command {
+fn main() -> ExitCode {
+    let exit = match Cli::try_parse() {
+        Ok(cli) => execute(cli.command),
+        Err(error) => usage_error(&error),
+    };
+    exit.into()
+}
+
+fn execute(command: Command) -> Exit {
+    match command {
         Command::Run {
             scene,
             sets,
@@ -195,6 +207,50 @@ fn main() {
             out,
             ablations: ablation,
         }),
+    }
+}
+
+/// The options whose values clap parses into types (by argument id).
+const TYPED_OPTIONS: [&str; 2] = ["shard", "kind"];
+
+/// Prints what clap refused (or the help or version asked for). A refused value
+/// of a typed option is an input error like the command's others: it names a
+/// sweep's scene, generate's `--out`, or the command line.
+fn usage_error(error: &clap::Error) -> Exit {
+    let refused = match (error.kind(), error.get(ContextKind::InvalidArg)) {
+        (ErrorKind::ValueValidation, Some(ContextValue::String(arg))) => arg.split(' ').next(),
+        _ => None,
     };
-    std::process::exit(code);
+    let reason = std::error::Error::source(error).map(ToString::to_string);
+    if let (Some(flag), Some(reason)) = (refused, reason)
+        && TYPED_OPTIONS.iter().any(|id| flag == format!("--{id}"))
+    {
+        return report_input_error(&InputError::new(&error_file(), flag, reason));
+    }
+    let _ = error.print();
+    if error.use_stderr() {
+        Exit::InvalidInput
+    } else {
+        Exit::Done
+    }
+}
+
+/// The file a sweep's (its scene) or generate's (its `--out`) input errors
+/// name, read from the command line with the typed options taken as text.
+fn error_file() -> PathBuf {
+    let as_text = |arg: clap::Arg| {
+        if TYPED_OPTIONS.contains(&arg.get_id().as_str()) {
+            arg.value_parser(clap::builder::StringValueParser::new())
+        } else {
+            arg
+        }
+    };
+    let lenient = Cli::command().mut_subcommands(|command| command.mut_args(as_text));
+    let matches = lenient.try_get_matches().ok();
+    let named = match matches.as_ref().and_then(|m| m.subcommand()) {
+        Some(("sweep", m)) => m.get_one::<PathBuf>("scene"),
+        Some(("generate", m)) => m.get_one::<PathBuf>("out"),
+        _ => None,
+    };
+    named.map_or_else(|| Path::new(COMMAND_LINE).to_path_buf(), PathBuf::clone)
 }

@@ -4,50 +4,9 @@
 //! readings, as the robot forms them. Allocation-free after construction.
 
 use crate::control::Measurement;
+use crate::random::{Pcg32, Random};
 use crate::robot::JointVector;
 use crate::scene::SensingSettings;
-
-/// The PCG32 generator (XSH-RR output of a 64-bit linear congruential state):
-/// small, seeded, the same sequence on every platform.
-#[derive(Clone, Debug)]
-struct Pcg32 {
-    state: u64,
-    increment: u64,
-}
-
-impl Pcg32 {
-    const MULTIPLIER: u64 = 6_364_136_223_846_793_005;
-
-    fn new(seed: u64) -> Self {
-        let mut rng = Pcg32 {
-            state: 0,
-            increment: (seed << 1) | 1,
-        };
-        rng.next_u32();
-        rng.state = rng.state.wrapping_add(seed);
-        rng.next_u32();
-        rng
-    }
-
-    fn next_u32(&mut self) -> u32 {
-        let old = self.state;
-        self.state = old.wrapping_mul(Self::MULTIPLIER).wrapping_add(self.increment);
-        let shifted = (((old >> 18) ^ old) >> 27) as u32;
-        shifted.rotate_right((old >> 59) as u32)
-    }
-
-    /// Uniform in (0, 1], 53 bits.
-    fn uniform(&mut self) -> f64 {
-        let bits = (u64::from(self.next_u32()) << 32 | u64::from(self.next_u32())) >> 11;
-        (bits + 1) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal (Box-Muller, one of the pair).
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
 
 /// The encoder model of one run: its readings of the last `delay + 2` periods.
 #[derive(Clone, Debug)]
@@ -67,7 +26,7 @@ impl<const N: usize> Sensing<N> {
             settings,
             readings: Vec::new(),
             newest: 0,
-            rng: Pcg32::new(settings.seed),
+            rng: Pcg32::new(settings.seed, settings.seed),
         };
         let first = sensing.read(q);
         sensing.readings = vec![first; settings.delay + 2];

@@ -1,9 +1,8 @@
 //! The paper's five claims (section IV, Fig. 5 and 6), each checked against the
 //! matched pairs of a sweep, for the estimated and for the measured force.
 
-use crate::scene::{FIXED_ESTIMATOR, VELOCITY_FILTER_ESTIMATOR};
-use crate::study::report::{Pair, pool, reduction};
-use crate::study::store::RunRecord;
+use crate::study::compare::{Pair, Pooled, pool, reduction};
+use crate::study::store::{Estimator, RunRecord};
 
 /// Which ||f_perp|| a verdict is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,13 +52,13 @@ pub const CLAIMS: [Claim; 5] = [
         name: "(1) fixed d: RMS reduction",
         paper: "0.58 -> 0.17 N, -70 %",
         criterion: "pooled reduction at least half the paper's: <= -35 %",
-        check: |pairs, force| pooled(pairs, FIXED_ESTIMATOR, force, -35.0),
+        check: |pairs, force| pooled(pairs, Estimator::Fixed, force, -35.0),
     },
     Claim {
         name: "(2) velocity filter: RMS reduction",
         paper: "11.17 -> 1.54 N, -86 %",
         criterion: "pooled reduction at least half the paper's: <= -43 %",
-        check: |pairs, force| pooled(pairs, VELOCITY_FILTER_ESTIMATOR, force, -43.0),
+        check: |pairs, force| pooled(pairs, Estimator::VelocityFilter, force, -43.0),
     },
     Claim {
         name: "(3) Fig. 5, κ = 10: near-equal at K = 40, old worse at K = 200",
@@ -81,13 +80,13 @@ pub const CLAIMS: [Claim; 5] = [
     },
 ];
 
-fn with_estimator<'p, 'a>(pairs: &'p [Pair<'a>], estimator: &'p str) -> impl Iterator<Item = &'p Pair<'a>> + Clone {
+fn with_estimator<'p, 'a>(pairs: &'p [Pair<'a>], estimator: Estimator) -> impl Iterator<Item = &'p Pair<'a>> + Clone {
     pairs.iter().filter(move |p| p.estimator == estimator)
 }
 
-fn pooled(pairs: &[Pair], estimator: &str, force: Force, threshold: f64) -> Option<Outcome> {
+fn pooled(pairs: &[Pair], estimator: Estimator, force: Force, threshold: f64) -> Option<Outcome> {
     let runs = with_estimator(pairs, estimator);
-    let value = |p: crate::study::report::Pooled| match force {
+    let value = |p: Pooled| match force {
         Force::Estimated => p.estimated,
         Force::Measured => p.measured,
     };
@@ -103,10 +102,9 @@ fn pooled(pairs: &[Pair], estimator: &str, force: Force, threshold: f64) -> Opti
 
 /// The fixed-d pair at the paper's (K, kappa).
 fn at<'a>(pairs: &[Pair<'a>], k: f64, kappa: f64) -> Option<Pair<'a>> {
-    with_estimator(pairs, FIXED_ESTIMATOR)
+    with_estimator(pairs, Estimator::Fixed)
         .find(|p| {
-            p.stiffness.parse::<f64>().is_ok_and(|s| (s - k).abs() < 1e-9)
-                && (p.hierarchical.kappa - kappa).abs() < 1e-9
+            p.stiffness.uniform().is_some_and(|s| (s - k).abs() < 1e-9) && (p.hierarchical.kappa - kappa).abs() < 1e-9
         })
         .copied()
 }
@@ -155,12 +153,14 @@ fn longer(pairs: &[Pair], _force: Force) -> Option<Outcome> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::strategy::StrategyKind;
     use crate::run::Outcome as RunOutcome;
-    use crate::study::report::pairs;
+    use crate::study::compare::pairs;
+    use crate::study::store::Stiffness;
 
-    fn run(strategy: &str, k: f64, kappa: f64, measured: f64, time: f64) -> RunRecord {
+    fn run(strategy: StrategyKind, k: f64, kappa: f64, measured: f64, time: f64) -> RunRecord {
         RunRecord {
-            strategy: strategy.into(),
+            strategy,
             outcome: RunOutcome::Opened,
             abort_reason: None,
             opening: 0.3,
@@ -172,9 +172,9 @@ mod tests {
             peak_force_measured: 0.0,
             rms_orientation_error: None,
             run: 0,
-            stiffness: k.to_string(),
+            stiffness: Stiffness::Uniform(k),
             kappa,
-            estimator: FIXED_ESTIMATOR.into(),
+            estimator: Estimator::Fixed,
             orientation_gain: None,
         }
     }
@@ -183,10 +183,10 @@ mod tests {
     /// strategy at a lower, matched kappa, with the measured RMS given.
     fn fig5_runs(conflicting_at_40: f64, conflicting_at_200: f64) -> Vec<RunRecord> {
         vec![
-            run("hierarchical", 40.0, 10.0, 1.0, 15.0),
-            run("conflicting", 40.0, 2.7, conflicting_at_40, 15.2),
-            run("hierarchical", 200.0, 10.0, 1.0, 68.0),
-            run("conflicting", 200.0, 2.2, conflicting_at_200, 67.5),
+            run(StrategyKind::Hierarchical, 40.0, 10.0, 1.0, 15.0),
+            run(StrategyKind::Conflicting, 40.0, 2.7, conflicting_at_40, 15.2),
+            run(StrategyKind::Hierarchical, 200.0, 10.0, 1.0, 68.0),
+            run(StrategyKind::Conflicting, 200.0, 2.2, conflicting_at_200, 67.5),
         ]
     }
 

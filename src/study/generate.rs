@@ -15,19 +15,18 @@ use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::commands::{EXIT_OPENED, emit};
 use crate::error::InputError;
+use crate::exit::{Exit, emit};
+use crate::files::{OutputListing, StagedDir};
+use crate::random::{Random, SplitMix64};
 use crate::reach::{PathOptions, follow_opening};
 use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::AnySetup;
-use crate::study::batch::StudyError;
-use crate::study::store::{OutputListing, StagedDir, write_text};
+use crate::study::pipeline::StudyError;
 
 /// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
 pub const GENERATE_MANIFEST: &str = "generate.json";
-/// The classes of mechanism, as the `class` key names them.
-pub const CLASSES: [&str; 4] = ["drawer", "door", "sliding_door", "latched_door"];
 /// `sim.duration` of a generated scene: this long to break free [s] ...
 pub const BREAKAWAY_S: f64 = 30.0;
 /// ... plus the handle's travel at this mean speed [m/s].
@@ -51,8 +50,8 @@ pub struct GenerateArgs {
     pub count: usize,
     pub seed: u64,
     pub out: PathBuf,
-    /// `--kind drawer,door,...`: the classes to draw from; default all.
-    pub kinds: Option<String>,
+    /// `--kind drawer,door,...`: the classes to draw from, in turn; empty: all.
+    pub kinds: Vec<Class>,
 }
 
 /// `generate.json`.
@@ -61,7 +60,7 @@ pub struct GenerateManifest {
     pub mechlab_version: String,
     pub seed: u64,
     pub count: usize,
-    pub kinds: Vec<String>,
+    pub kinds: Vec<Class>,
     pub files: Vec<String>,
     /// Placements drawn per scene, in file order.
     pub placements: Vec<usize>,
@@ -79,39 +78,54 @@ impl OutputListing for GenerateManifest {
     }
 }
 
-/// SplitMix64: a small generator with good statistics; one stream per scene.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
+/// The classes of mechanism `generate` draws, named as the `class` key names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "&'static str")]
+pub enum Class {
+    Drawer,
+    Door,
+    SlidingDoor,
+    LatchedDoor,
+}
 
-impl Rng {
-    /// The stream of scene `index` under `seed`.
-    pub fn for_scene(seed: u64, index: u64) -> Rng {
-        let mut mix = Rng(seed);
-        let base = mix.next_u64();
-        Rng(base ^ index.wrapping_mul(0xD1B5_4A32_D192_ED03))
+impl Class {
+    pub const ALL: [Class; 4] = [Class::Drawer, Class::Door, Class::SlidingDoor, Class::LatchedDoor];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Class::Drawer => "drawer",
+            Class::Door => "door",
+            Class::SlidingDoor => "sliding_door",
+            Class::LatchedDoor => "latched_door",
+        }
     }
 
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+    /// Parses a class name (one of `--kind`).
+    pub fn parse(text: &str) -> Result<Class, String> {
+        let word = text.trim();
+        Class::ALL.into_iter().find(|c| c.name() == word).ok_or_else(|| {
+            let names: Vec<&str> = Class::ALL.iter().map(|c| c.name()).collect();
+            format!("\"{word}\" is not one of {}", names.join(", "))
+        })
     }
+}
 
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+impl std::fmt::Display for Class {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
+}
 
-    /// True with probability `p`.
-    pub fn chance(&mut self, p: f64) -> bool {
-        self.uniform(0.0, 1.0) < p
+impl From<Class> for &'static str {
+    fn from(class: Class) -> &'static str {
+        class.name()
     }
+}
 
-    /// One of `n` choices, uniformly.
-    pub fn index(&mut self, n: usize) -> usize {
-        ((self.uniform(0.0, 1.0) * n as f64) as usize).min(n - 1)
+impl TryFrom<String> for Class {
+    type Error = String;
+    fn try_from(name: String) -> Result<Class, String> {
+        Class::parse(&name)
     }
 }
 
@@ -137,7 +151,7 @@ impl Hinge {
 /// What the mechanism is: drawn once per scene, never re-drawn.
 #[derive(Clone, Debug)]
 struct Mechanism {
-    class: &'static str,
+    class: Class,
     mass: f64,
     friction: f64,
     damping: f64,
@@ -158,7 +172,7 @@ const PRISMATIC_RANGE_ROOM: f64 = 0.05;
 const REVOLUTE_RANGE_ROOM: f64 = 0.2;
 
 impl Mechanism {
-    fn draw(class: &'static str, rng: &mut Rng) -> Mechanism {
+    fn draw(class: Class, rng: &mut SplitMix64) -> Mechanism {
         let base = Mechanism {
             class,
             mass: rng.uniform(0.2, 5.0),
@@ -171,13 +185,13 @@ impl Mechanism {
             slides_right: false,
             latch: None,
         };
-        let prismatic = |rng: &mut Rng| Mechanism {
+        let prismatic = |rng: &mut SplitMix64| Mechanism {
             friction: rng.uniform(0.0, 10.0),
             damping: rng.uniform(0.0, 5.0),
             opening: rng.uniform(0.15, 0.35),
             ..base.clone()
         };
-        let door = |rng: &mut Rng, hinges: &[Hinge]| Mechanism {
+        let door = |rng: &mut SplitMix64, hinges: &[Hinge]| Mechanism {
             friction: rng.uniform(0.0, 3.0),
             damping: rng.uniform(0.0, 1.0),
             radius: rng.uniform(0.2, 0.6),
@@ -186,7 +200,7 @@ impl Mechanism {
             ..base.clone()
         };
         match class {
-            "drawer" => {
+            Class::Drawer => {
                 let drawer = prismatic(rng);
                 let spring = if rng.chance(1.0 / 3.0) {
                     rng.uniform(5.0, 40.0)
@@ -195,12 +209,12 @@ impl Mechanism {
                 };
                 Mechanism { spring, ..drawer }
             }
-            "sliding_door" => Mechanism {
+            Class::SlidingDoor => Mechanism {
                 slides_right: rng.chance(0.5),
                 ..prismatic(rng)
             },
-            "door" => door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]),
-            _ => Mechanism {
+            Class::Door => door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]),
+            Class::LatchedDoor => Mechanism {
                 latch: Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05))),
                 ..door(rng, &[Hinge::Left, Hinge::Right])
             },
@@ -230,13 +244,13 @@ struct Placement {
 }
 
 impl Placement {
-    fn draw(mechanism: &Mechanism, rng: &mut Rng) -> Placement {
+    fn draw(mechanism: &Mechanism, rng: &mut SplitMix64) -> Placement {
         Placement {
             azimuth: rng.uniform(-180f64.to_radians(), 180f64.to_radians()),
             distance: rng.uniform(0.4, 0.95),
             elevation: rng.uniform(-30f64.to_radians(), 45f64.to_radians()),
             yaw: rng.uniform(-60f64.to_radians(), 60f64.to_radians()),
-            tilt: if mechanism.class == "drawer" {
+            tilt: if mechanism.class == Class::Drawer {
                 rng.uniform(-45f64.to_radians(), 45f64.to_radians())
             } else {
                 0.0
@@ -280,14 +294,14 @@ fn geometry(m: &Mechanism, p: &Placement) -> Geometry {
         // Opening (positive rotation) moves the handle out along the normal.
         let sign = line.cross(&(handle - hinge)).dot(&normal).signum();
         (Unit::new_normalize(line * sign), Some(hinge))
-    } else if m.class == "sliding_door" {
+    } else if m.class == Class::SlidingDoor {
         (Unit::new_normalize(if m.slides_right { right } else { -right }), None)
     } else {
         (normal, None)
     };
     // The handle's normal: out of the front, or for a sliding door gripped at its edge,
     // the sliding direction. The approach leans off it towards `approach_turn`.
-    let (grip, across) = if m.class == "sliding_door" {
+    let (grip, across) = if m.class == Class::SlidingDoor {
         (axis.into_inner(), normal.into_inner())
     } else {
         (normal.into_inner(), right)
@@ -367,12 +381,12 @@ fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &Geometry, a
         m.class
     );
     let what = match m.class {
-        "drawer" => format!(
+        Class::Drawer => format!(
             "opening {:.3} m along the handle normal; mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m, \
              return spring {:.3} N/m",
             m.opening, m.mass, m.friction, m.damping, m.spring
         ),
-        "sliding_door" => format!(
+        Class::SlidingDoor => format!(
             "slides {:.3} m to the arm's {}, gripped at its edge (the handle normal is the sliding direction); \
              mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m",
             m.opening,
@@ -381,7 +395,7 @@ fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &Geometry, a
             m.friction,
             m.damping
         ),
-        _ => format!(
+        Class::Door | Class::LatchedDoor => format!(
             "hinge {}, handle {:.3} m from it, opening {:.1} deg; mass {:.3} kg, friction {:.3} N m, damping {:.3} N m \
              s/rad{}",
             m.hinge.name(),
@@ -423,10 +437,10 @@ fn place_scene<const N: usize>(
     robot: &RobotModel<N>,
     seed: u64,
     index: usize,
-    kinds: &[&'static str],
+    kinds: &[Class],
     file: &Path,
 ) -> Option<Placed> {
-    let mut rng = Rng::for_scene(seed, index as u64);
+    let mut rng = SplitMix64::stream(seed, index as u64);
     let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
     let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
     let path_options = PathOptions {
@@ -457,34 +471,23 @@ fn place_scene<const N: usize>(
     None
 }
 
-/// The classes of `--kind`, in the order given.
-fn parse_kinds(out: &Path, kinds: Option<&str>) -> Result<Vec<&'static str>, InputError> {
-    let Some(text) = kinds else {
-        return Ok(CLASSES.to_vec());
-    };
-    let mut chosen = Vec::new();
-    for word in text.split(',').map(str::trim) {
-        let class = CLASSES.iter().find(|c| **c == word).ok_or_else(|| {
-            InputError::new(
-                out,
-                "--kind",
-                format!("\"{word}\" is not one of {}", CLASSES.join(", ")),
-            )
-        })?;
-        if chosen.contains(class) {
-            return Err(InputError::new(
-                out,
-                "--kind",
-                format!("\"{word}\" is given more than once"),
-            ));
-        }
-        chosen.push(*class);
+/// The classes of `--kind` (none: all), each at most once.
+fn chosen_kinds(out: &Path, kinds: &[Class]) -> Result<Vec<Class>, InputError> {
+    if kinds.is_empty() {
+        return Ok(Class::ALL.to_vec());
     }
-    Ok(chosen)
+    match kinds.iter().enumerate().find(|(i, k)| kinds[..*i].contains(k)) {
+        Some((_, twice)) => Err(InputError::new(
+            out,
+            "--kind",
+            format!("\"{twice}\" is given more than once"),
+        )),
+        None => Ok(kinds.to_vec()),
+    }
 }
 
-/// `mechlab generate`: returns the exit code.
-pub fn generate_command(args: &GenerateArgs) -> i32 {
+/// `mechlab generate`.
+pub fn generate_command(args: &GenerateArgs) -> Exit {
     match generate(args) {
         Ok(manifest) => {
             let counts: Vec<String> = manifest
@@ -504,7 +507,7 @@ pub fn generate_command(args: &GenerateArgs) -> i32 {
                 manifest.count,
                 args.out.display()
             ));
-            EXIT_OPENED
+            Exit::Done
         }
         Err(e) => e.report(),
     }
@@ -515,7 +518,7 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
     if args.count == 0 || args.count > MAX_COUNT {
         return Err(InputError::new(out, "--count", format!("{} is not from 1 to {MAX_COUNT}", args.count)).into());
     }
-    let kinds = parse_kinds(out, args.kinds.as_deref())?;
+    let kinds = chosen_kinds(out, &args.kinds)?;
     let staged = StagedDir::create::<GenerateManifest>(out, "--out")?;
     let width = (args.count - 1).to_string().len().max(4);
     let names: Vec<String> = (0..args.count)
@@ -547,19 +550,19 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
                 ),
             )
         })?;
-        write_text(&staged.path().join(name), &scene.text).map_err(cannot_write)?;
+        std::fs::write(staged.path().join(name), &scene.text).map_err(cannot_write)?;
         placements.push(scene.attempts);
     }
     let manifest = GenerateManifest {
         mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
         seed: args.seed,
         count: args.count,
-        kinds: kinds.iter().map(|k| k.to_string()).collect(),
+        kinds: kinds.clone(),
         files: names,
         placements,
     };
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises") + "\n";
-    write_text(&staged.path().join(GENERATE_MANIFEST), &text)
+    std::fs::write(staged.path().join(GENERATE_MANIFEST), text)
         .and_then(|()| staged.commit())
         .map_err(cannot_write)?;
     Ok(manifest)

@@ -3,15 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::commands::EXIT_OPENED;
 use crate::error::InputError;
-use crate::files::{is_within, same_file};
-use crate::study::batch::StudyError;
+use crate::exit::Exit;
+use crate::files::{StagedDir, is_within, same_file};
+use crate::study::pipeline::StudyError;
 use crate::study::plan::Shard;
 use crate::study::series::series_path;
 use crate::study::store::{
-    Manifest, Results, SERIES, SUITE_MANIFEST, StagedDir, StudyDir, StudyManifest, SuiteDir, SuiteManifest, SweepDir,
-    run_list,
+    Manifest, Results, SERIES, SUITE_MANIFEST, StudyDir, StudyManifest, SuiteDir, SuiteManifest, SweepDir, run_list,
 };
 use crate::study::suite::print_suite;
 use crate::study::sweep::print_runs;
@@ -24,9 +23,9 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// `mechlab merge`: returns the exit code. The first directory says whether the
-/// shards are a suite's (`suite.json`) or a sweep's.
-pub fn merge_command(args: &MergeArgs) -> i32 {
+/// `mechlab merge`. The first directory says whether the shards are a suite's
+/// (`suite.json`) or a sweep's.
+pub fn merge_command(args: &MergeArgs) -> Exit {
     let suite = args.dirs.first().is_some_and(|d| d.join(SUITE_MANIFEST).is_file());
     let merged = if suite {
         merge::<SuiteManifest>(args).map(|dir: SuiteDir| print_suite(&dir))
@@ -34,7 +33,7 @@ pub fn merge_command(args: &MergeArgs) -> i32 {
         merge::<Manifest>(args).map(|dir: SweepDir| print_runs(&dir))
     };
     match merged {
-        Ok(()) => EXIT_OPENED,
+        Ok(()) => Exit::Done,
         Err(e) => e.report(),
     }
 }
@@ -61,7 +60,10 @@ fn merge<M: StudyManifest>(args: &MergeArgs) -> Result<StudyDir<M>, StudyError> 
         }
     }
     check_coverage(&shards)?;
-    let out = args.out.clone().unwrap_or_else(|| first.manifest.default_merge_out());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| first.manifest.default_dir(Shard::WHOLE));
     for shard in &shards {
         let clash = if same_file(&out, &shard.path) {
             "is"

@@ -4,10 +4,11 @@
 //! class), `mechlab merge` (shards into one) and `mechlab report` (the paper's
 //! comparison table and Fig. 5/6).
 
-pub mod batch;
 pub mod claims;
+pub mod compare;
 pub mod generate;
 pub mod merge;
+pub mod pipeline;
 pub mod plan;
 pub mod plot;
 pub mod report;

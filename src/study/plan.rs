@@ -196,6 +196,11 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// Whether run `run` is in this shard.
+    pub fn holds(&self, run: usize) -> bool {
+        run % self.count == self.index
+    }
+
     /// The runs of this shard among `total`, in order.
     pub fn runs(&self, total: usize) -> impl Iterator<Item = usize> + use<> {
         (self.index..total).step_by(self.count)

@@ -3,9 +3,11 @@
 use std::path::Path;
 use std::sync::Once;
 
+use image::codecs::png::PngEncoder;
+use image::{ColorType, ImageEncoder};
 use plotters::prelude::*;
 
-use crate::study::store::write_atomically;
+use crate::files::write_file;
 
 /// The font of every label, bundled so that plots look the same everywhere.
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -52,21 +54,25 @@ fn upper_end(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     if max > floor { max * 1.05 } else { floor }
 }
 
-/// Draws `figure` as a PNG of `size` pixels at `path` (written atomically).
+/// Draws `figure` as a PNG of `size` pixels at `path` (staged: complete, or not at all).
 pub fn draw(figure: &Figure, path: &Path, size: (u32, u32)) -> Result<(), String> {
     register_font();
     let curves = || figure.rows.iter().flatten().flat_map(|p| &p.curves);
     let x_max = upper_end(curves().flat_map(|c| c.points.iter().map(|p| p.0)), 1e-3);
     let columns = figure.rows.iter().map(Vec::len).max().unwrap_or(1);
-    write_atomically(path, |temporary| {
-        draw_into(figure, temporary, size, x_max, columns).map_err(std::io::Error::other)
-    })
-    .map_err(|e| e.to_string())
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    draw_into(figure, &mut pixels, size, x_max, columns)?;
+    let mut png = Vec::new();
+    PngEncoder::new(&mut png)
+        .write_image(&pixels, size.0, size.1, ColorType::Rgb8)
+        .map_err(|e| e.to_string())?;
+    write_file(path, &png).map_err(|e| e.to_string())
 }
 
-fn draw_into(figure: &Figure, path: &Path, size: (u32, u32), x_max: f64, columns: usize) -> Result<(), String> {
+/// Draws `figure` into `pixels` (RGB rows of `size`).
+fn draw_into(figure: &Figure, pixels: &mut [u8], size: (u32, u32), x_max: f64, columns: usize) -> Result<(), String> {
     let failed = |e: &dyn std::fmt::Display| e.to_string();
-    let root = BitMapBackend::new(path, size).into_drawing_area();
+    let root = BitMapBackend::with_buffer(pixels, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| failed(&e))?;
     let root = root.titled(&figure.title, (FONT_FAMILY, 26)).map_err(|e| failed(&e))?;
     let areas = root.split_evenly((figure.rows.len(), columns));

@@ -1,27 +1,23 @@
 //! `mechlab suite`: many scenes (files, or every `*.toml` of a folder), all
-//! validated first, then run in parallel into a suite directory, with a summary
-//! per class of mechanism.
+//! validated first, then run in parallel into a suite directory
+//! ([`crate::study::pipeline`]), with a summary per class of mechanism.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
+use std::sync::atomic::AtomicBool;
 
-use rayon::prelude::*;
-
-use crate::commands::{EXIT_INPUT, emit, interrupt_flag, interrupted_exit_code, parse_overrides, report_input_error};
+use crate::commands::parse_overrides;
 use crate::error::InputError;
+use crate::exit::{Exit, emit};
 use crate::files::regular_file_problem;
-use crate::run::{NoObserver, Outcome, run};
-use crate::scene::{MechanismKind, Scene, apply_overrides, parse_toml, read_text};
+use crate::run::Outcome;
+use crate::scene::{MechanismKind, Override, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
-use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
-use crate::study::report::pool;
-use crate::study::store::{
-    FinishedRun, RESULTS, RunFacts, RunRecord, StagedDir, StudyManifest, SuiteDir, SuiteManifest, SuiteScene, checksum,
-    default_dir,
-};
+use crate::study::compare::pool;
+use crate::study::pipeline::{Plan, PlannedRun, Study, StudyError, check_all, check_shard, run_study};
+use crate::study::plan::Shard;
+use crate::study::store::{RESULTS, RunRecord, SuiteDir, SuiteManifest, SuiteScene, checksum};
 use crate::study::table::{Align, Table};
-use crate::with_setup;
 
 /// Options of `mechlab suite`.
 #[derive(Clone, Debug, Default)]
@@ -33,137 +29,74 @@ pub struct SuiteArgs {
     pub out: Option<PathBuf>,
     /// `--set KEY=VALUE`, applied to every scene.
     pub sets: Vec<String>,
-    /// `--shard K/N`
-    pub shard: Option<String>,
+    pub shard: Option<Shard>,
 }
 
 /// What an error in the options of `suite` (not in one of its scenes) names as its file.
-const COMMAND_LINE: &str = "command line";
+pub const COMMAND_LINE: &str = "command line";
 
-/// At most this many invalid scenes are reported one by one.
-const ERRORS_SHOWN: usize = 20;
-
-/// One scene of the suite, set up.
-struct PlannedScene {
-    run: usize,
-    file: String,
-    class: String,
-    setup: AnySetup,
+/// `mechlab suite`.
+pub fn suite_command(args: &SuiteArgs) -> Exit {
+    run_study(args, args.jobs, args.out.as_deref())
 }
 
-/// `mechlab suite`: returns the exit code.
-pub fn suite_command(args: &SuiteArgs) -> i32 {
-    // From here on a signal ends the suite cleanly instead of killing it.
-    let interrupt = interrupt_flag();
-    let files = match scene_files(&args.inputs) {
-        Ok(files) => files,
-        Err(e) => return report_input_error(&e),
-    };
-    let first = files[0].clone();
-    let shard = match parse_shard(Path::new(COMMAND_LINE), args.shard.as_deref(), files.len()) {
-        Ok(shard) => shard,
-        Err(e) => return report_input_error(&e),
-    };
-    let overrides = match parse_overrides(&first, &args.sets) {
-        Ok(overrides) => overrides,
-        Err(e) => return report_input_error(&e),
-    };
-    // Every scene is validated, also outside this shard: all shards fail alike.
-    // Validation is all computation: more threads than cores would not help it.
-    let checked: Vec<Result<Option<(SuiteScene, AnySetup)>, InputError>> =
-        thread_pool(args.jobs, cores()).install(|| {
-            files
-                .par_iter()
-                .map(|path| {
-                    if interrupt.load(Ordering::Relaxed) {
-                        return Ok(None);
-                    }
-                    let text = read_text(path)?;
-                    let mut table = parse_toml(path, &text)?;
-                    apply_overrides(path, &mut table, &overrides)?;
-                    let setup = AnySetup::new(Scene::from_table(path, &table)?)?;
-                    let scene = SuiteScene {
-                        file: path.display().to_string(),
-                        class: class_of(setup.scene()),
-                        digest: checksum([text.as_bytes()]),
-                    };
-                    Ok(Some((scene, setup)))
-                })
-                .collect()
-        });
-    let errors: Vec<&InputError> = checked.iter().filter_map(|c| c.as_ref().err()).collect();
-    if !errors.is_empty() {
-        for e in errors.iter().take(ERRORS_SHOWN) {
-            report_input_error(e);
-        }
-        if errors.len() > ERRORS_SHOWN {
-            eprintln!("... and {} more invalid scenes", errors.len() - ERRORS_SHOWN);
-        }
-        eprintln!("{} of {} scenes are invalid: nothing run", errors.len(), files.len());
-        return EXIT_INPUT;
-    }
-    if interrupt.load(Ordering::SeqCst) {
-        eprintln!("interrupted while validating the scenes: nothing written");
-        return interrupted_exit_code();
-    }
-    let mut scenes = Vec::new();
-    let mut planned = Vec::new();
-    let checked = checked
-        .into_iter()
-        .map(|c| c.expect("no errors").expect("not interrupted"));
-    for (run, (scene, setup)) in checked.enumerate() {
-        if run % shard.count == shard.index {
-            planned.push(PlannedScene {
-                run,
-                file: scene.file.clone(),
-                class: scene.class.clone(),
-                setup,
+impl Study for SuiteArgs {
+    type Manifest = SuiteManifest;
+    const UNITS: &'static str = "scenes";
+
+    /// Every scene is validated, and every invalid one reported.
+    fn plan(&self, interrupt: &AtomicBool) -> Result<Plan<SuiteManifest>, StudyError> {
+        let files = scene_files(&self.inputs)?;
+        let shard = check_shard(Path::new(COMMAND_LINE), self.shard, files.len())?;
+        let overrides = parse_overrides(&files[0], &self.sets)?;
+        let checked = check_all(files.len(), interrupt, |i| check_scene(&files[i], &overrides));
+        let errors: Vec<InputError> = checked.iter().filter_map(|c| c.as_ref().err().cloned()).collect();
+        if !errors.is_empty() {
+            return Err(StudyError::Scenes {
+                errors,
+                total: files.len(),
             });
         }
-        scenes.push(scene);
+        let mut scenes = Vec::new();
+        let mut runs = Vec::new();
+        for (run, checked) in checked.into_iter().enumerate() {
+            let Some((scene, setup)) = checked.expect("no errors") else {
+                continue;
+            };
+            if shard.holds(run) {
+                let leading = vec![scene.file.clone(), scene.class.clone()];
+                runs.push(PlannedRun { run, leading, setup });
+            }
+            scenes.push(scene);
+        }
+        let manifest = SuiteManifest {
+            name: input_name(&self.inputs[0]),
+            scenes,
+            sets: self.sets.clone(),
+            mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
+            shard,
+            digests: Vec::new(),
+        };
+        Ok(Plan { manifest, runs })
     }
-    let manifest = SuiteManifest {
-        name: input_name(&args.inputs[0]),
-        scenes,
-        sets: args.sets.clone(),
-        mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
-        shard,
-        digests: Vec::new(),
+
+    fn print(dir: &SuiteDir) {
+        print_suite(dir);
+    }
+}
+
+/// A scene of the suite, read, overridden and set up.
+fn check_scene(path: &Path, overrides: &[Override]) -> Result<(SuiteScene, AnySetup), InputError> {
+    let text = read_text(path)?;
+    let mut table = parse_toml(path, &text)?;
+    apply_overrides(path, &mut table, overrides)?;
+    let setup = AnySetup::new(Scene::from_table(path, &table)?)?;
+    let scene = SuiteScene {
+        file: path.display().to_string(),
+        class: class_of(setup.scene()),
+        digest: checksum([text.as_bytes()]),
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_dir(SuiteManifest::COMMAND, &manifest.name, shard));
-    let staged = match StagedDir::create::<SuiteManifest>(&out, "--out") {
-        Ok(staged) => staged,
-        Err(e) => return report_input_error(&e),
-    };
-    let finished = thread_pool(args.jobs, planned.len()).install(|| {
-        run_parallel(&planned, "suite", interrupt, |scene| {
-            let summary = with_setup!(&scene.setup, s => run(s, &mut NoObserver, Some(interrupt)))?;
-            Ok(FinishedRun {
-                leading: vec![scene.file.clone(), scene.class.clone()],
-                summary,
-                facts: RunFacts::of(scene.run, scene.setup.scene()),
-            })
-        })
-    });
-    let finished = match finished {
-        Ok(finished) => finished,
-        Err(e) => return StudyError::cannot_write(&out, &e).report(),
-    };
-    if interrupt.load(Ordering::SeqCst) {
-        eprintln!("interrupted: nothing written to {}", out.display());
-        return interrupted_exit_code();
-    }
-    if let Err(e) = commit_study(staged, &manifest, &finished) {
-        return StudyError::cannot_write(&out, &e).report();
-    }
-    match SuiteDir::open(&out) {
-        Ok(dir) => print_suite(&dir),
-        Err(e) => return report_input_error(&e),
-    }
-    exit_code(&finished)
+    Ok((scene, setup))
 }
 
 /// The scene files: each file as given, each folder's `*.toml` files by name.

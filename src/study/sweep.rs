@@ -1,23 +1,20 @@
 //! `mechlab sweep`: every run of the product, validated first, then simulated in
-//! parallel into a sweep directory.
+//! parallel into a sweep directory ([`crate::study::pipeline`]).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use rayon::prelude::*;
 use toml::Table as TomlTable;
 
-use crate::commands::{interrupt_flag, interrupted_exit_code, report_input_error};
 use crate::error::InputError;
-use crate::run::{Outcome, run};
+use crate::exit::Exit;
+use crate::run::Outcome;
 use crate::scene::{Override, Scene, apply_overrides, parse_toml, read_text};
 use crate::setup::AnySetup;
-use crate::study::batch::{StudyError, commit_study, cores, exit_code, parse_shard, run_parallel, thread_pool};
-use crate::study::plan::{Axis, MAX_RUNS, Product, cell, describe_point};
-use crate::study::series::SeriesWriter;
-use crate::study::store::{FinishedRun, Manifest, RESULTS, RunFacts, StagedDir, StudyManifest, SweepDir, default_dir};
+use crate::study::pipeline::{Plan, PlannedRun, Study, StudyError, check_all, check_shard, run_study};
+use crate::study::plan::{Axis, MAX_RUNS, Product, Shard, cell, describe_point};
+use crate::study::store::{Manifest, RESULTS, SweepDir};
 use crate::study::table::{Align, Table};
-use crate::with_setup;
 
 /// Options of `mechlab sweep`.
 #[derive(Clone, Debug, Default)]
@@ -28,87 +25,34 @@ pub struct SweepArgs {
     /// Parallel runs; `None`: one per core.
     pub jobs: Option<usize>,
     pub out: Option<PathBuf>,
-    /// `--shard K/N`
-    pub shard: Option<String>,
+    pub shard: Option<Shard>,
 }
 
-/// One run of the sweep, set up.
-struct PlannedRun {
-    run: usize,
-    point: Vec<Override>,
-    setup: AnySetup,
+/// `mechlab sweep`.
+pub fn sweep_command(args: &SweepArgs) -> Exit {
+    run_study(args, args.jobs, args.out.as_deref())
 }
 
-/// A sweep checked in full: nothing about it can be invalid input any more.
-struct Plan {
-    manifest: Manifest,
-    runs: Vec<PlannedRun>,
+impl Study for SweepArgs {
+    type Manifest = Manifest;
+    const UNITS: &'static str = "runs";
+
+    fn plan(&self, interrupt: &AtomicBool) -> Result<Plan<Manifest>, StudyError> {
+        Ok(plan(self, interrupt)?)
+    }
+
+    fn print(dir: &SweepDir) {
+        print_runs(dir);
+    }
 }
 
-/// `mechlab sweep`: returns the exit code.
-pub fn sweep_command(args: &SweepArgs) -> i32 {
-    // From here on a signal ends the sweep cleanly instead of killing it.
-    let interrupt = interrupt_flag();
-    // Validation is all computation: more threads than cores would not help it.
-    let plan = match thread_pool(args.jobs, cores()).install(|| plan(args, interrupt)) {
-        Ok(plan) => plan,
-        Err(e) => return report_input_error(&e),
-    };
-    if interrupt.load(Ordering::SeqCst) {
-        eprintln!("interrupted while validating the runs: nothing written");
-        return interrupted_exit_code();
-    }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_dir(Manifest::COMMAND, &plan.manifest.scene_name, plan.manifest.shard));
-    let staged = match StagedDir::create::<Manifest>(&out, "--out") {
-        Ok(staged) => staged,
-        Err(e) => return report_input_error(&e),
-    };
-    let pool = thread_pool(args.jobs, plan.runs.len());
-    let finished = match pool.install(|| execute(&plan, staged.path(), interrupt)) {
-        Ok(finished) => finished,
-        Err(e) => return StudyError::cannot_write(&out, &e).report(),
-    };
-    if interrupt.load(Ordering::SeqCst) {
-        eprintln!("interrupted: nothing written to {}", out.display());
-        return interrupted_exit_code();
-    }
-    if let Err(e) = commit_study(staged, &plan.manifest, &finished) {
-        return StudyError::cannot_write(&out, &e).report();
-    }
-    match SweepDir::open(&out) {
-        Ok(dir) => print_runs(&dir),
-        Err(e) => return report_input_error(&e),
-    }
-    exit_code(&finished)
-}
-
-/// Reads the scene and the options, and sets up every run of the product (the
-/// runs left after an interrupt are not set up).
-fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan, InputError> {
+/// Reads the scene and the options, and sets up every run of the product.
+fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan<Manifest>, InputError> {
     let path = &args.scene;
     let text = read_text(path)?;
     let table = parse_toml(path, &text)?;
     let scene = Scene::from_table(path, &table)?;
-    let mut overs: Vec<Axis> = Vec::new();
-    for over in &args.overs {
-        let key = over.split_once('=').map_or(over.as_str(), |(k, _)| k.trim());
-        let axis = Axis::parse_over(over).map_err(|reason| InputError::new(path, key, format!("--over: {reason}")))?;
-        if overs.iter().any(|a| a.key == axis.key) {
-            return Err(InputError::new(path, key, "--over: given more than once"));
-        }
-        overs.push(axis);
-    }
-    let product = Product::new(&scene.sweep, overs);
-    if let Some(key) = product.repeated_key() {
-        return Err(InputError::new(
-            path,
-            "--over",
-            format!("`{key}` is swept by more than one entry of [sweep] and --over"),
-        ));
-    }
+    let product = product(path, &scene, &args.overs)?;
     let total = product.run_count().ok_or_else(|| {
         InputError::new(
             path,
@@ -116,27 +60,21 @@ fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan, InputError> {
             format!("the product of the swept values has more than {MAX_RUNS} runs"),
         )
     })?;
-    let shard = parse_shard(path, args.shard.as_deref(), total)?;
+    let shard = check_shard(path, args.shard, total)?;
     let mut run_table = table;
     run_table.remove("sweep");
-    // Every run is validated, also outside this shard: all shards fail alike.
-    let checked: Vec<Result<Option<PlannedRun>, InputError>> = (0..total)
-        .into_par_iter()
-        .map(|run| {
-            if interrupt.load(Ordering::Relaxed) {
-                return Ok(None);
-            }
-            let point = product.point(run);
-            let setup = set_up(path, &run_table, &point).map_err(|e| InputError {
-                reason: format!("{} (sweep run {run}: {})", e.reason, describe_point(&point)),
-                ..e
-            })?;
-            Ok((run % shard.count == shard.index).then_some(PlannedRun { run, point, setup }))
-        })
-        .collect();
+    let checked = check_all(total, interrupt, |run| {
+        let point = product.point(run);
+        let setup = set_up(path, &run_table, &point).map_err(|e| InputError {
+            reason: format!("{} (sweep run {run}: {})", e.reason, describe_point(&point)),
+            ..e
+        })?;
+        let leading = point.iter().map(|o| cell(&o.value)).collect();
+        Ok(shard.holds(run).then_some(PlannedRun { run, leading, setup }))
+    });
     let mut runs = Vec::new();
     for planned in checked {
-        runs.extend(planned?);
+        runs.extend(planned?.flatten());
     }
     Ok(Plan {
         manifest: Manifest {
@@ -153,25 +91,33 @@ fn plan(args: &SweepArgs, interrupt: &AtomicBool) -> Result<Plan, InputError> {
     })
 }
 
+/// The product of the scene's `[sweep]` table and the `--over` lists.
+fn product(path: &Path, scene: &Scene, overs: &[String]) -> Result<Product, InputError> {
+    let mut axes: Vec<Axis> = Vec::new();
+    for over in overs {
+        let key = over.split_once('=').map_or(over.as_str(), |(k, _)| k.trim());
+        let axis = Axis::parse_over(over).map_err(|reason| InputError::new(path, key, format!("--over: {reason}")))?;
+        if axes.iter().any(|a| a.key == axis.key) {
+            return Err(InputError::new(path, key, "--over: given more than once"));
+        }
+        axes.push(axis);
+    }
+    let product = Product::new(&scene.sweep, axes);
+    match product.repeated_key() {
+        Some(key) => Err(InputError::new(
+            path,
+            "--over",
+            format!("`{key}` is swept by more than one entry of [sweep] and --over"),
+        )),
+        None => Ok(product),
+    }
+}
+
 /// The scene of one run, set up.
 fn set_up(path: &Path, table: &TomlTable, point: &[Override]) -> Result<AnySetup, InputError> {
     let mut table = table.clone();
     apply_overrides(path, &mut table, point)?;
     AnySetup::new(Scene::from_table(path, &table)?)
-}
-
-/// Simulates the plan's runs in the current thread pool, writing their series into
-/// `dir`. Returns them in run order; after an interrupt, what finished.
-fn execute(plan: &Plan, dir: &Path, interrupt: &AtomicBool) -> std::io::Result<Vec<FinishedRun>> {
-    run_parallel(&plan.runs, "sweep", interrupt, |planned| {
-        let mut series = SeriesWriter::create(dir, planned.run)?;
-        let summary = with_setup!(&planned.setup, s => run(s, &mut series, Some(interrupt)))?;
-        Ok(FinishedRun {
-            leading: planned.point.iter().map(|o| cell(&o.value)).collect(),
-            summary,
-            facts: RunFacts::of(planned.run, planned.setup.scene()),
-        })
-    })
 }
 
 /// Prints the table of a sweep directory's runs and a one-line account.

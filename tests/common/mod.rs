@@ -11,6 +11,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use mechlab::commands::prepare;
+use mechlab::random::{Random, SplitMix64};
 use mechlab::record::{EVENTS, SIM_TIME, STEP};
 use mechlab::robot::{JointVector, RobotModel};
 use mechlab::scene::Override;
@@ -221,16 +222,17 @@ pub fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-/// A small deterministic generator of random numbers and configurations.
+/// Random numbers and configurations of the tests: mechlab's [`SplitMix64`]
+/// stream, its state kept here so that a test names it by its seed (`Lcg(7)`).
 pub struct Lcg(pub u64);
 
 impl Lcg {
+    /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        let mut stream = SplitMix64::new(self.0);
+        let u = stream.unit();
+        self.0 = stream.state();
+        u
     }
 
     /// Uniform in [-1, 1).
