@@ -443,3 +443,71 @@ impl Drop for StagedDir {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh, empty folder for one test.
+    fn scratch(test: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("mechlab-staging-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// Staging of a process that cannot exist (beyond the largest process id), and of init.
+    const GONE: &str = "999999999";
+    const ALIVE: &str = "1";
+
+    #[test]
+    fn a_file_cleans_up_what_killed_writers_of_it_left() {
+        let dir = scratch("file");
+        let stale = dir.join(format!(".report.md.partial-{GONE}"));
+        let live = dir.join(format!(".report.md.partial-{ALIVE}"));
+        let other = dir.join(format!(".fig5.png.partial-{GONE}"));
+        for path in [&stale, &live, &other] {
+            std::fs::write(path, "left").unwrap();
+        }
+        write_file(&dir.join("report.md"), b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), "new");
+        assert!(!stale.exists(), "a killed writer's file is left");
+        assert!(
+            live.exists() && other.exists(),
+            "a live writer's or another target's file was removed"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    struct Listing;
+
+    impl OutputListing for Listing {
+        const LISTING: &'static str = "list.json";
+        const WRITER: &'static str = "test";
+        fn listed_files(text: &str) -> Result<BTreeSet<PathBuf>, String> {
+            Ok(text.lines().map(PathBuf::from).collect())
+        }
+    }
+
+    #[test]
+    fn a_replaced_directory_cleans_up_stale_staging_inside_and_beside_it() {
+        let dir = scratch("dir");
+        let out = dir.join("out");
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join("list.json"), "list.json\nreport.md\n").unwrap();
+        std::fs::write(out.join("report.md"), "old").unwrap();
+        let inside = out.join(format!(".report.md.partial-{GONE}"));
+        let beside = dir.join(format!(".out.partial-{GONE}"));
+        std::fs::write(&inside, "left").unwrap();
+        std::fs::create_dir_all(beside.join("series")).unwrap();
+        let staged = StagedDir::create::<Listing>(&out, "--out").unwrap();
+        assert!(!inside.exists() && !beside.exists());
+        std::fs::write(staged.path().join("list.json"), "list.json\n").unwrap();
+        staged.commit().unwrap();
+        assert!(out.join("list.json").exists() && !out.join("report.md").exists());
+        std::fs::write(out.join("mine.txt"), "kept").unwrap();
+        let refused = StagedDir::create::<Listing>(&out, "--out").err().unwrap();
+        assert!(refused.reason.contains("does not list: mine.txt"), "{refused}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
