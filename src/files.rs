@@ -1,5 +1,5 @@
 //! Files in and out: inputs are read up to a stated size, outputs are staged
-//! beside their target and moved into place once complete ([`staging`]), and no
+//! beside their target and moved into place once complete (`files::staging`), and no
 //! output may be an input or another output of the same command.
 
 mod staging;
