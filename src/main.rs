@@ -1,4 +1,4 @@
-//! The `mechlab` command line (interface.md section 2). Thin: parsing only.
+//! The `mechlab` command line (docs/commands.md). Thin: parsing, then the command, then its exit code.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
