@@ -8,7 +8,7 @@ pub use mechlab_input as error;
 pub mod exit;
 pub mod files;
 pub mod interrupt;
-pub mod random;
+pub use mechlab_random as random;
 pub mod reach;
 pub mod record;
 pub mod robot;

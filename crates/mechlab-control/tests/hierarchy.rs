@@ -7,22 +7,23 @@ use mechlab_control::task::{
     Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
 };
 use mechlab_kinematics::{AnyRobot, JointVector, RobotModel, Vector6};
+use mechlab_random::{Random, SplitMix64};
 use mechlab_robot::robot_from_urdf;
 use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 
 /// The bundled arm's description.
 const BUNDLED_URDF: &str = include_str!("../../../assets/lwr4/lwr4.urdf");
 
-/// Samples for the randomised checks: a 64-bit linear congruential sequence.
+/// Samples for the randomised checks: mechlab's [`SplitMix64`] stream from a seed.
 struct Lcg(u64);
 
 impl Lcg {
+    /// Uniform in [0, 1).
     fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        let mut stream = SplitMix64::new(self.0);
+        let u = stream.unit();
+        self.0 = stream.state();
+        u
     }
 
     /// Uniform in [-1, 1).

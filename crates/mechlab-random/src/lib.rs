@@ -1,7 +1,9 @@
 //! Seeded random numbers, the same on every platform: the draws (uniform,
 //! chance, index, normal) written once over a stream of 64-bit words.
-//! `generate` draws from [`SplitMix64`], the encoder noise of `[sensing]` from
-//! [`Pcg32`]; both streams are fixed by the scenes and results they made.
+//! `mechlab generate` draws its scenes from [`SplitMix64`] (the tests their
+//! samples too), the encoder noise of `[sensing]` from [`Pcg32`]; both streams
+//! are fixed by the scenes and results they made. A crate of its own, without
+//! dependencies: the simulator, the studies and the controller's tests share it.
 
 /// 2^53: a draw's 53 random bits make an f64 in [0, 1) exactly.
 const TWO_TO_53: f64 = (1u64 << 53) as f64;
