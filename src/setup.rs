@@ -60,10 +60,7 @@ impl AnySetup {
         );
         let packages = PackagePath::from_environment(&settings.package_path);
         let robot = match &settings.urdf {
-            UrdfSource::Bundled => {
-                let urdf = urdf_rs::read_from_string(BUNDLED_URDF).expect("the bundled URDF parses");
-                robot_from_urdf(&urdf, &settings.tcp_link, base)
-            }
+            UrdfSource::Bundled => robot_from_urdf(BUNDLED_URDF, &settings.tcp_link, base),
             UrdfSource::File(path) => load_robot(path, &settings.tcp_link, base, &packages),
             UrdfSource::Package(uri) => {
                 let path = resolve(uri, &scene.path, &packages)

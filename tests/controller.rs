@@ -19,8 +19,7 @@ use nalgebra::{Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector
 const NJ: usize = 7;
 
 fn model() -> RobotModel<NJ> {
-    let urdf = urdf_rs::read_from_string(BUNDLED_URDF).unwrap();
-    match robot_from_urdf(&urdf, "tcp", Isometry3::identity()).unwrap() {
+    match robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).unwrap() {
         AnyRobot::Seven(model) => model,
         other => panic!("the LWR has 7 joints, not {}", other.joint_count()),
     }

@@ -521,8 +521,7 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
     let names: Vec<String> = (0..args.count)
         .map(|i| format!("{i:0width$}-{}.toml", kinds[i % kinds.len()]))
         .collect();
-    let urdf = urdf_rs::read_from_string(BUNDLED_URDF).expect("the bundled URDF parses");
-    let robot = robot_from_urdf(&urdf, "tcp", Isometry3::identity()).expect("the bundled URDF is an arm");
+    let robot = robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).expect("the bundled URDF is an arm");
     let placed: Vec<Option<Placed>> = names
         .par_iter()
         .enumerate()

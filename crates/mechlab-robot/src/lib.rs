@@ -1,11 +1,17 @@
-//! Robot descriptions as files: URDF (read with urdf-rs and checked element by
-//! element), the mesh files it names (STL, OBJ, COLLADA via mesh-loader) and
-//! `package://` paths. What it builds is a [`mechlab_kinematics`] model.
+//! Robot and object descriptions as files: URDF (read with urdf-rs and checked element
+//! by element), the mesh files it names (STL, OBJ, COLLADA via mesh-loader) and
+//! `package://` paths. One walker of the URDF tree ([`tree`]) serves both the arm,
+//! built into a [`mechlab_kinematics`] model, and articulated objects ([`object`]).
 
+mod arm;
 mod mesh;
+pub mod object;
 mod package;
-pub mod urdf;
+pub mod shapes;
+pub mod tree;
+mod values;
 
+pub use arm::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf};
 pub use mesh::{MAX_MESH_BYTES, load_mesh, mesh_files, shape_files};
 pub use package::{PackagePath, Unresolved, plain_path, resolve};
-pub use urdf::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf, rotation_from_rpy};
+pub use tree::rotation_from_rpy;

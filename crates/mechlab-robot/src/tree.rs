@@ -1,0 +1,286 @@
+//! The kinematic tree of a URDF, for arms and articulated objects alike: parsing,
+//! links and joints by name, the chain between the root and a link, link poses at
+//! given joint values, and mass properties lumped into one body.
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use urdf_rs::JointType;
+
+use crate::mesh::xml_nesting_problem;
+use mechlab_kinematics::Inertial;
+
+/// The least principal moment of inertia of a link with mass [kg m^2] (a 1 g bead of 0.1 mm
+/// has 1e-11): the engine inverts it in f32.
+pub const MIN_INERTIA: f64 = 1e-12;
+
+/// Fixed-axis roll, pitch, yaw (URDF and scene convention): R = Rz(yaw) Ry(pitch) Rx(roll).
+pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])
+}
+
+/// An `<origin>` as a rigid transform.
+pub fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        rotation_from_rpy(*p.rpy),
+    )
+}
+
+pub fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+/// Reads the URDF file `path` of at most `limit` bytes and parses it.
+pub fn read_urdf(path: &Path, limit: u64) -> Result<urdf_rs::Robot, String> {
+    let text = mechlab_input::read_capped(path, limit).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    parse_urdf(path, &text)
+}
+
+/// Parses the text of the URDF file `path` (robot or object).
+pub fn parse_urdf(path: &Path, text: &str) -> Result<urdf_rs::Robot, String> {
+    let invalid = |e: &dyn std::fmt::Display| format!("{} is not valid URDF: {e}", path.display());
+    if let Some(problem) = xml_nesting_problem(text.as_bytes()) {
+        return Err(invalid(&problem));
+    }
+    urdf_rs::read_from_string(text).map_err(|e| invalid(&e))
+}
+
+/// Whether a joint moves (revolute, continuous or prismatic); planar, floating and
+/// spherical joints neither open nor can be locked.
+pub fn is_moving(joint: &urdf_rs::Joint) -> bool {
+    matches!(
+        joint.joint_type,
+        JointType::Revolute | JointType::Continuous | JointType::Prismatic
+    )
+}
+
+/// The name of a joint type as URDF writes it (`revolute`).
+pub fn type_name(joint_type: &JointType) -> String {
+    format!("{joint_type:?}").to_lowercase()
+}
+
+/// The motion of a moving joint at position `q`, in its frame (its axis is a direction:
+/// see [`Tree::new`]); other joints do not move.
+pub fn joint_motion(joint: &urdf_rs::Joint, q: f64) -> Isometry3<f64> {
+    let axis = Unit::new_normalize(Vector3::from(*joint.axis.xyz));
+    match joint.joint_type {
+        JointType::Revolute | JointType::Continuous => {
+            Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&axis, q))
+        }
+        JointType::Prismatic => Isometry3::translation(axis.x * q, axis.y * q, axis.z * q),
+        _ => Isometry3::identity(),
+    }
+}
+
+/// A URDF's links and joints by name: every link has at most one parent joint, every
+/// joint names links that exist, and every moving joint's axis is a direction.
+pub struct Tree<'a> {
+    pub urdf: &'a urdf_rs::Robot,
+    pub links: HashMap<&'a str, &'a urdf_rs::Link>,
+    pub joints: HashMap<&'a str, &'a urdf_rs::Joint>,
+    parent_joint: HashMap<&'a str, &'a urdf_rs::Joint>,
+    children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
+    /// The links below a root, parents before children; a link on a cycle is not among them.
+    order: Vec<&'a str>,
+}
+
+impl<'a> Tree<'a> {
+    pub fn new(urdf: &'a urdf_rs::Robot) -> Result<Tree<'a>, String> {
+        let mut links = HashMap::new();
+        for link in &urdf.links {
+            if links.insert(link.name.as_str(), link).is_some() {
+                return Err(format!("two links are named '{}'", link.name));
+            }
+        }
+        let mut joints = HashMap::new();
+        let mut parent_joint = HashMap::new();
+        let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+        for joint in &urdf.joints {
+            if joints.insert(joint.name.as_str(), joint).is_some() {
+                return Err(format!("two joints are named '{}'", joint.name));
+            }
+            for name in [&joint.parent.link, &joint.child.link] {
+                if !links.contains_key(name.as_str()) {
+                    return Err(format!(
+                        "joint '{}' names link '{name}', which does not exist",
+                        joint.name
+                    ));
+                }
+            }
+            if parent_joint.insert(joint.child.link.as_str(), joint).is_some() {
+                return Err(format!(
+                    "link '{}' is the child of more than one joint",
+                    joint.child.link
+                ));
+            }
+            children.entry(joint.parent.link.as_str()).or_default().push(joint);
+            let axis = Vector3::from(*joint.axis.xyz);
+            if is_moving(joint) && !(all_finite(axis.as_slice()) && axis.norm() > 1e-9) {
+                return Err(format!(
+                    "joint '{}': axis {:?} is not a direction",
+                    joint.name, *joint.axis.xyz
+                ));
+            }
+        }
+        let mut tree = Tree {
+            urdf,
+            links,
+            joints,
+            parent_joint,
+            children,
+            order: Vec::new(),
+        };
+        let mut order = tree.roots();
+        let mut next = 0;
+        while let Some(&link) = order.get(next) {
+            order.extend(tree.children_of(link).map(|j| j.child.link.as_str()));
+            next += 1;
+        }
+        tree.order = order;
+        Ok(tree)
+    }
+
+    /// The links without a parent joint, in file order.
+    pub fn roots(&self) -> Vec<&'a str> {
+        self.urdf
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|name| !self.parent_joint.contains_key(name))
+            .collect()
+    }
+
+    /// Whether some links lie on a cycle of joints (and so below no root).
+    pub fn has_cycle(&self) -> bool {
+        self.order.len() < self.urdf.links.len()
+    }
+
+    /// The joints whose parent is `link`, in file order.
+    pub fn children_of(&self, link: &str) -> impl Iterator<Item = &'a urdf_rs::Joint> + '_ {
+        self.children.get(link).into_iter().flatten().copied()
+    }
+
+    /// The root above `link` and the joints from it down to `link`, in order.
+    pub fn chain_to(&self, link: &'a str) -> Result<(&'a str, Vec<&'a urdf_rs::Joint>), String> {
+        if !self.order.contains(&link) {
+            return Err("the joints form a cycle".into());
+        }
+        let mut chain = Vec::new();
+        let mut name = link;
+        while let Some(joint) = self.parent_joint.get(name) {
+            chain.push(*joint);
+            name = joint.parent.link.as_str();
+        }
+        chain.reverse();
+        Ok((name, chain))
+    }
+
+    /// World pose of every link below a root, with the roots at `base` and each joint
+    /// at `position(joint)`.
+    pub fn poses(
+        &self,
+        base: Isometry3<f64>,
+        position: impl Fn(&urdf_rs::Joint) -> f64,
+    ) -> HashMap<&'a str, Isometry3<f64>> {
+        let mut poses = HashMap::new();
+        for &link in &self.order {
+            let placed = match self.parent_joint.get(link) {
+                None => base,
+                Some(joint) => {
+                    poses[joint.parent.link.as_str()] * pose(&joint.origin) * joint_motion(joint, position(joint))
+                }
+            };
+            poses.insert(link, placed);
+        }
+        poses
+    }
+
+    /// The links that `joint` moves: its child and everything below it.
+    pub fn subtree(&self, joint: &urdf_rs::Joint) -> HashSet<&'a str> {
+        let mut below = HashSet::new();
+        for &link in &self.order {
+            let inside = link == joint.child.link
+                || self
+                    .parent_joint
+                    .get(link)
+                    .is_some_and(|p| below.contains(p.parent.link.as_str()));
+            if inside {
+                below.insert(link);
+            }
+        }
+        below
+    }
+
+    /// The mass properties of the links in `group` as one rigid body, in the frame
+    /// `frames` places them in.
+    pub fn lumped_inertial(
+        &self,
+        group: &HashSet<&str>,
+        frames: &HashMap<&str, Isometry3<f64>>,
+    ) -> Result<Inertial, String> {
+        let mut total = Inertial::massless();
+        for link in self.urdf.links.iter().filter(|l| group.contains(l.name.as_str())) {
+            total = combine(&total, &link_inertial(link, &frames[link.name.as_str()])?);
+        }
+        Ok(total)
+    }
+}
+
+/// A link's inertial expressed in the frame `frame` places the link in (its numbers in
+/// range: see [`crate::values::check_values`]).
+pub fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, String> {
+    let i = &link.inertial;
+    let err = |reason: String| format!("link '{}' <inertial>: {reason}", link.name);
+    let m = i.mass.value;
+    let t = &i.inertia;
+    let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+    if m > 0.0 {
+        let eig = local.symmetric_eigenvalues();
+        let (a, b, c) = (eig[0], eig[1], eig[2]);
+        let tol = 1e-12 * (a.abs() + b.abs() + c.abs()).max(1e-12);
+        if eig.min() <= 0.0 {
+            return Err(err(format!(
+                "inertia is not positive definite (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
+            )));
+        }
+        if eig.min() < MIN_INERTIA {
+            return Err(err(format!(
+                "a principal moment of inertia is below {MIN_INERTIA:e} kg m^2 (principal moments {a:.3e}, {b:.3e}, \
+                 {c:.3e}); the engine cannot invert it in f32"
+            )));
+        }
+        if a + b < c - tol || a + c < b - tol || b + c < a - tol {
+            return Err(err(format!(
+                "inertia violates the triangle inequality (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
+            )));
+        }
+    }
+    let in_link = pose(&i.origin);
+    let placed = frame * in_link;
+    let r = placed.rotation.to_rotation_matrix();
+    Ok(Inertial {
+        mass: m,
+        com: placed.translation.vector,
+        inertia: r.matrix() * local * r.matrix().transpose(),
+    })
+}
+
+/// Two rigidly joined mass distributions as one (parallel-axis theorem).
+pub fn combine(a: &Inertial, b: &Inertial) -> Inertial {
+    let mass = a.mass + b.mass;
+    if mass <= 0.0 {
+        return Inertial::massless();
+    }
+    let com = (a.com * a.mass + b.com * b.mass) / mass;
+    let shift = |i: &Inertial| {
+        let r = i.com - com;
+        i.inertia + i.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
+    };
+    Inertial {
+        mass,
+        com,
+        inertia: shift(a) + shift(b),
+    }
+}

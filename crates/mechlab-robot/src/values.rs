@@ -1,0 +1,112 @@
+//! The numbers of a URDF (robot or object) within the ranges the scene keys have.
+
+use mechlab_input::bounds::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
+use mechlab_input::shown;
+
+/// "`what` = x is outside [lower, upper]unit".
+fn outside(what: &str, x: f64, (lower, upper): (f64, f64), unit: &str) -> String {
+    format!(
+        "{what} = {} is outside [{}, {}]{unit}",
+        shown(x),
+        shown(lower),
+        shown(upper)
+    )
+}
+
+/// The first of `values` (named) outside `range`, as a reason, if any.
+fn out_of(values: &[(&str, f64)], range: (f64, f64), unit: &str) -> Option<String> {
+    values
+        .iter()
+        .find(|(_, x)| !(range.0..=range.1).contains(x))
+        .map(|(what, x)| outside(what, *x, range, unit))
+}
+
+/// An `<origin>` lies within [`MAX_POSITION`] of its frame, its angles likewise.
+fn origin_problem(origin: &urdf_rs::Pose) -> Option<String> {
+    let [x, y, z] = *origin.xyz;
+    let [r, p, yaw] = *origin.rpy;
+    let bound = (-MAX_POSITION, MAX_POSITION);
+    out_of(&[("x", x), ("y", y), ("z", z)], bound, " m")
+        .or_else(|| out_of(&[("roll", r), ("pitch", p), ("yaw", yaw)], bound, " rad"))
+        .map(|reason| format!("<origin>: {reason}"))
+}
+
+/// Every number of a URDF (robot or object) within the ranges the scene keys have,
+/// so that none overflows or vanishes in the engine's f32: masses, inertias,
+/// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`crate::shapes::shapes`]). The reason names the element.
+pub fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
+    for link in &urdf.links {
+        let i = &link.inertial;
+        let m = i.mass.value;
+        if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
+            return Err(format!(
+                "link '{}' <inertial> <mass value=\"{}\">: outside [{}, {}] kg (or 0 for a link without mass)",
+                link.name,
+                shown(m),
+                shown(MASS_RANGE.0),
+                shown(MASS_RANGE.1)
+            ));
+        }
+        let t = &i.inertia;
+        let moments = [
+            ("ixx", t.ixx),
+            ("ixy", t.ixy),
+            ("ixz", t.ixz),
+            ("iyy", t.iyy),
+            ("iyz", t.iyz),
+            ("izz", t.izz),
+        ];
+        let problem = out_of(&moments, (-MAX_INERTIA, MAX_INERTIA), " kg m^2")
+            .map(|reason| format!("<inertia>: {reason}"))
+            .or_else(|| origin_problem(&i.origin));
+        if let Some(reason) = problem {
+            return Err(format!("link '{}' <inertial> {reason}", link.name));
+        }
+        let origins = link
+            .visual
+            .iter()
+            .map(|v| ("visual", &v.origin))
+            .chain(link.collision.iter().map(|c| ("collision", &c.origin)));
+        for (kind, origin) in origins {
+            if let Some(reason) = origin_problem(origin) {
+                return Err(format!("link '{}' <{kind}> {reason}", link.name));
+            }
+        }
+    }
+    for joint in &urdf.joints {
+        let l = &joint.limit;
+        let d = joint.dynamics.clone().unwrap_or_default();
+        let bound = (-MAX_POSITION, MAX_POSITION);
+        let problem = origin_problem(&joint.origin)
+            .or_else(|| {
+                out_of(&[("lower", l.lower), ("upper", l.upper)], bound, "")
+                    .or_else(|| {
+                        out_of(
+                            &[("effort", l.effort), ("velocity", l.velocity)],
+                            (0.0, MAX_MAGNITUDE),
+                            "",
+                        )
+                    })
+                    .map(|reason| format!("<limit>: {reason}"))
+            })
+            .or_else(|| {
+                out_of(
+                    &[("damping", d.damping), ("friction", d.friction)],
+                    (0.0, MAX_MAGNITUDE),
+                    "",
+                )
+                .map(|reason| format!("<dynamics>: {reason}"))
+            })
+            .or_else(|| {
+                let mimic = joint.mimic.as_ref()?;
+                let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+                out_of(&[("multiplier", m)], (-MAX_MAGNITUDE, MAX_MAGNITUDE), "")
+                    .or_else(|| out_of(&[("offset", o)], bound, ""))
+                    .map(|reason| format!("<mimic>: {reason}"))
+            });
+        if let Some(reason) = problem {
+            return Err(format!("joint '{}' {reason}", joint.name));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,344 @@
+//! The mechanism (given by its keys, or an articulated object from URDF) and the grasp
+//! on its handle.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, Vector3};
+
+use super::{At, or};
+use crate::error::{InputError, shown};
+use crate::robot::object::{Object, ObjectKey, ObjectRequest, read_object};
+use crate::robot::{plain_path, rotation_from_rpy};
+use crate::scene::defaults::*;
+use crate::scene::schema::keys::scope;
+use crate::scene::schema::values::{Number, Pair};
+use crate::scene::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
+use crate::scene::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
+
+/// The `[mechanism]` table of the scene file `path`.
+pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile) -> Result<Mechanism, InputError> {
+    let (mut mechanism, latch, play) = match f {
+        MechanismFile::Prismatic(p) => (prismatic(s, &p)?, p.latch, p.play),
+        MechanismFile::Revolute(r) => (revolute(s, &r)?, r.latch, None),
+        MechanismFile::Object(o) => (object(path, s, &o)?, o.latch, o.play),
+    };
+    let at_latch = At::new(s.file, "mechanism.latch");
+    mechanism.latch = latch.map(|l| read_latch(&at_latch, l, mechanism.range)).transpose()?;
+    // A hinge with lateral play in Rapier (free linear axes beside the angular one of
+    // one multibody joint) stuck the door at its closed position: prismatic guides only.
+    if play.is_some() && mechanism.kind != MechanismKind::Prismatic {
+        return Err(s.error("play", scope("mechanism", "prismatic")));
+    }
+    mechanism.play = or(play, DEFAULT_PLAY, |x| s.within("play", x, (0.0, MAX_PLAY), " m"))?;
+    Ok(mechanism)
+}
+
+/// Friction, damping and spring: non-negative, at most [`MAX_MAGNITUDE`].
+struct Forces {
+    friction: Option<f64>,
+    damping: Option<f64>,
+    spring: Option<f64>,
+}
+
+fn forces(
+    s: &At,
+    friction: Option<Number>,
+    damping: Option<Number>,
+    spring: Option<Number>,
+) -> Result<Forces, InputError> {
+    let magnitude = |key: &str, x: Option<Number>| x.map(|x| s.within(key, x, (0.0, MAX_MAGNITUDE), "")).transpose();
+    Ok(Forces {
+        friction: magnitude("friction", friction)?,
+        damping: magnitude("damping", damping)?,
+        spring: magnitude("spring", spring)?,
+    })
+}
+
+/// A mechanism given by its keys, before its kind's own: the drawer's mass sits at the
+/// handle with a small spherical inertia.
+fn given(kind: MechanismKind, axis: Unit<Vector3<f64>>, handle: Vector3<f64>, mass: f64, range: [f64; 2]) -> Mechanism {
+    Mechanism {
+        kind,
+        axis,
+        handle,
+        mass,
+        inertia: 0.0,
+        com: handle,
+        inertia_tensor: Matrix3::identity() * (mass * DRAWER_INERTIA_PER_KG),
+        range,
+        friction: DEFAULT_FRICTION,
+        damping: DEFAULT_DAMPING,
+        spring: DEFAULT_SPRING,
+        latch: None,
+        play: DEFAULT_PLAY,
+        links: Vec::new(),
+        urdf: None,
+    }
+}
+
+fn prismatic(s: &At, p: &PrismaticFile) -> Result<Mechanism, InputError> {
+    let axis = s.direction("axis", p.axis)?;
+    let handle = s.bounded("handle", p.handle, MAX_POSITION, " m")?;
+    let mass = s.within("mass", p.mass, MASS_RANGE, " kg")?;
+    let range = read_range(s, p.range, false)?;
+    let mut mechanism = given(MechanismKind::Prismatic, axis, handle, mass, range);
+    set_forces(&mut mechanism, forces(s, p.friction, p.damping, p.spring)?);
+    Ok(mechanism)
+}
+
+fn set_forces(mechanism: &mut Mechanism, f: Forces) {
+    mechanism.friction = f.friction.unwrap_or(mechanism.friction);
+    mechanism.damping = f.damping.unwrap_or(mechanism.damping);
+    mechanism.spring = f.spring.unwrap_or(mechanism.spring);
+}
+
+fn revolute(s: &At, r: &RevoluteFile) -> Result<Mechanism, InputError> {
+    let axis = s.direction("axis", r.axis)?;
+    let hinge = s.bounded("hinge", r.hinge, MAX_POSITION, " m")?;
+    let handle = s.bounded("handle", r.handle, MAX_POSITION, " m")?;
+    let mass = s.within("mass", r.mass, MASS_RANGE, " kg")?;
+    let range = read_range(s, r.range, true)?;
+    let mut mechanism = given(MechanismKind::Revolute { hinge }, axis, handle, mass, range);
+    set_forces(&mut mechanism, forces(s, r.friction, r.damping, r.spring)?);
+    let inertia = or(r.inertia, 0.0, |x| {
+        s.within("inertia", x, (0.0, MAX_INERTIA), " kg m^2")
+    })?;
+    let radius = check_handle_radius(s, &mechanism)?;
+    // The door's centre of mass lies halfway between hinge and handle.
+    let minimum = mass * radius * radius / 4.0;
+    mechanism.inertia = if inertia == 0.0 {
+        mass * radius * radius / 3.0
+    } else {
+        inertia
+    };
+    if mechanism.inertia < minimum {
+        return Err(s.error(
+            "inertia",
+            format!(
+                "{} kg m^2 is less than mass * r^2 / 4 = {minimum:.4}, impossible with the centre of mass halfway to the handle",
+                shown(inertia)
+            ),
+        ));
+    }
+    if mechanism.inertia > MAX_INERTIA {
+        return Err(s.out_of_range("inertia", mechanism.inertia, (minimum, MAX_INERTIA), " kg m^2"));
+    }
+    let pivot = mechanism.body_origin();
+    let lever = (handle - pivot) * 0.5;
+    mechanism.com = pivot + lever;
+    mechanism.inertia_tensor = Matrix3::identity() * (mechanism.inertia - mass * lever.norm_squared()).max(1e-6);
+    Ok(mechanism)
+}
+
+/// A mechanism from an object URDF (`mechanism.urdf`).
+fn object(path: &Path, s: &At, o: &ObjectFile) -> Result<Mechanism, InputError> {
+    let file = &o.urdf.0;
+    if file.trim().is_empty() {
+        return Err(s.error("urdf", "must name a file"));
+    }
+    let urdf = plain_path(file, path.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
+    let forces = forces(s, o.friction, o.damping, o.spring)?;
+    let rpy = o.base_rpy.map_or(vector(DEFAULT_OBJECT_RPY), |v| v.0);
+    let request = ObjectRequest {
+        urdf: &urdf,
+        joint: &o.joint.0,
+        base: Isometry3::from_parts(
+            Translation3::from(o.base_position.map_or(vector(DEFAULT_OBJECT_POSITION), |v| v.0)),
+            rotation_from_rpy([rpy.x, rpy.y, rpy.z]),
+        ),
+        handle_link: o.handle_link.as_ref().map(|t| t.0.as_str()),
+    };
+    let object = read_object(&request).map_err(|p| {
+        let key = match p.key {
+            ObjectKey::Urdf => "urdf",
+            ObjectKey::Joint => "joint",
+            ObjectKey::HandleLink => "handle_link",
+        };
+        s.error(key, p.reason)
+    })?;
+    let revolute = object.hinge.is_some();
+    let range = match o.range {
+        Some(range) => read_range(s, range, revolute)?,
+        None => limits_range(s, &object, revolute)?,
+    };
+    let mut mechanism = Mechanism {
+        kind: object
+            .hinge
+            .map_or(MechanismKind::Prismatic, |hinge| MechanismKind::Revolute { hinge }),
+        axis: object.axis,
+        handle: object.handle_frame.transform_point(&o.handle.0.into()).coords,
+        mass: object.inertial.mass,
+        inertia: 0.0,
+        com: object.inertial.com,
+        inertia_tensor: object.inertial.inertia,
+        range,
+        friction: object.friction,
+        damping: object.damping,
+        spring: DEFAULT_SPRING,
+        latch: None,
+        play: DEFAULT_PLAY,
+        links: object.links,
+        urdf: Some(urdf),
+    };
+    set_forces(&mut mechanism, forces);
+    if revolute {
+        check_handle_radius(s, &mechanism)?;
+        let inertial = &object.inertial;
+        let r = inertial.com - mechanism.body_origin();
+        let about_pivot =
+            inertial.inertia + inertial.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+        mechanism.inertia = mechanism.axis.dot(&(about_pivot * mechanism.axis.into_inner()));
+    }
+    Ok(mechanism)
+}
+
+/// The travel of an object's joint from its `<limit>`, where the scene gives no `range`.
+fn limits_range(s: &At, object: &Object, revolute: bool) -> Result<[f64; 2], InputError> {
+    let Some(limits) = object.limits else {
+        return Err(s.error(
+            "range",
+            format!(
+                "{} is continuous, without limits: give the travel to open",
+                object.element
+            ),
+        ));
+    };
+    let range = limits.travel;
+    match range_problem(range, revolute) {
+        Some(reason) => Err(s.error(
+            "joint",
+            format!(
+                "{}: <limit lower=\"{}\" upper=\"{}\">, as travel from the closed position 0 (opening positive) [{}, {}]: \
+                 {reason}; or set mechanism.range",
+                object.element,
+                shown(limits.lower),
+                shown(limits.upper),
+                shown(range[0]),
+                shown(range[1])
+            ),
+        )),
+        None => Ok(range),
+    }
+}
+
+/// The `range` key: the travel from closed.
+fn read_range(s: &At, Pair(range): Pair, revolute: bool) -> Result<[f64; 2], InputError> {
+    if let Some(x) = range.iter().find(|x| x.abs() > MAX_POSITION) {
+        return Err(s.out_of_range("range", *x, (-MAX_POSITION, MAX_POSITION), ""));
+    }
+    match range_problem(range, revolute) {
+        Some(reason) => Err(s.error("range", reason)),
+        None => Ok(range),
+    }
+}
+
+/// Why `range` cannot be a mechanism's travel from closed, if it cannot.
+fn range_problem(range: [f64; 2], revolute: bool) -> Option<String> {
+    if range[0] >= range[1] {
+        Some(format!(
+            "[{}, {}] is reversed or empty",
+            shown(range[0]),
+            shown(range[1])
+        ))
+    } else if range[0] > 0.0 || range[1] <= 0.0 {
+        Some("must contain the closed position 0 with room to open (lower <= 0 < upper)".into())
+    } else if range[1] < MIN_TRAVEL {
+        Some(format!(
+            "opens by {} only; the least travel is {MIN_TRAVEL}",
+            shown(range[1])
+        ))
+    } else if revolute && range[1] - range[0] > std::f64::consts::TAU {
+        Some("a revolute range may span at most one turn (2 pi rad)".into())
+    } else {
+        None
+    }
+}
+
+/// The handle's distance from the hinge axis of a revolute mechanism, refused below
+/// [`MIN_HANDLE_RADIUS`].
+fn check_handle_radius(s: &At, mechanism: &Mechanism) -> Result<f64, InputError> {
+    let r = mechanism.handle_radius();
+    if r < MIN_HANDLE_RADIUS {
+        return Err(s.error(
+            "handle",
+            format!("lies {r:.3} m from the hinge axis; it must be at least {MIN_HANDLE_RADIUS} m away"),
+        ));
+    }
+    Ok(r)
+}
+
+/// The `[mechanism.latch]` table.
+fn read_latch(s: &At, f: LatchFile, range: [f64; 2]) -> Result<Latch, InputError> {
+    let release = s.positive("release", f.release)?;
+    if release > MAX_MAGNITUDE {
+        return Err(s.out_of_range("release", release, (0.0, MAX_MAGNITUDE), ""));
+    }
+    let engage = s.positive("engage", f.engage)?;
+    if engage >= range[1] {
+        return Err(s.error(
+            "engage",
+            format!("{} must be less than the range end {}", shown(engage), shown(range[1])),
+        ));
+    }
+    Ok(Latch { release, engage })
+}
+
+/// The `[grasp]` table; its approach defaults to minus the handle's opening direction.
+pub(super) fn grasp(s: &At, f: GraspFile, mechanism: &Mechanism) -> Result<Grasp, InputError> {
+    let (kind, approach, slip) = match f {
+        GraspFile::Rigid(r) => (GraspKind::Rigid, r.approach, r.slip),
+        GraspFile::Compliant(c) => {
+            let stiffness = |key: &str, x: Number| match s.positive(key, x)? {
+                k if k > MAX_MAGNITUDE => Err(s.out_of_range(key, k, (0.0, MAX_MAGNITUDE), "")),
+                k => Ok(k),
+            };
+            let linear_stiffness = stiffness("linear_stiffness", c.linear_stiffness)?;
+            let angular_stiffness = stiffness("angular_stiffness", c.angular_stiffness)?;
+            let damping = |key: &str, x: Option<Number>, k: f64| {
+                or(x, DEFAULT_GRASP_DAMPING_TIME * k, |x| {
+                    s.within(key, x, (0.0, MAX_MAGNITUDE), "")
+                })
+            };
+            let kind = GraspKind::Compliant {
+                linear_stiffness,
+                angular_stiffness,
+                linear_damping: damping("linear_damping", c.linear_damping, linear_stiffness)?,
+                angular_damping: damping("angular_damping", c.angular_damping, angular_stiffness)?,
+            };
+            (kind, c.approach, c.slip)
+        }
+    };
+    let approach = or(approach, -mechanism.tangent_at(0.0), |a| s.direction("approach", a))?;
+    let at_slip = At::new(s.file, "grasp.slip");
+    let slip = slip.map(|f| read_slip(&at_slip, f, &approach)).transpose()?;
+    Ok(Grasp { kind, approach, slip })
+}
+
+/// The `[grasp.slip]` table of a grasp whose tool z axis starts along `approach`.
+fn read_slip(s: &At, f: SlipFile, approach: &Unit<Vector3<f64>>) -> Result<GraspSlip, InputError> {
+    let normal_force = or(f.normal_force, DEFAULT_NORMAL_FORCE, |x| {
+        s.within("normal_force", x, (0.0, MAX_MAGNITUDE), " N")
+    })?;
+    let friction = or(f.friction, DEFAULT_SLIP_FRICTION, |x| {
+        s.within("friction", x, (0.0, MAX_SLIP_FRICTION), "")
+    })?;
+    // Default: a horizontal bar across the approach (world x when the approach is vertical).
+    let across = |up: Vector3<f64>| Unit::new_normalize(approach.cross(&up));
+    let axis = match f.axis {
+        Some(axis) => s.direction("axis", axis)?,
+        None if approach.cross(&Vector3::z()).norm() > 0.1 => across(Vector3::z()),
+        None => across(Vector3::x()),
+    };
+    let off = axis.dot(approach).abs().asin().to_degrees();
+    if off > MAX_SLIP_AXIS_TILT_DEG {
+        return Err(s.error(
+            "axis",
+            format!("must lie across grasp.approach; it is {off:.1} deg off the plane across it"),
+        ));
+    }
+    Ok(GraspSlip {
+        normal_force,
+        friction,
+        axis,
+    })
+}
