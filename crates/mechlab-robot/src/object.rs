@@ -111,7 +111,6 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
         key: ObjectKey::Joint,
         reason: format!("{element}: {reason}"),
     };
-
     // Every link where it is with the object closed.
     let poses = tree.poses(
         request.base,
@@ -124,26 +123,10 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
     let direction = joint_frame.rotation * Vector3::from(*joint.axis.xyz);
     let axis = Unit::new_normalize(if flipped { -direction } else { direction });
 
-    let inertial = tree.lumped_inertial(&moving, &poses).map_err(in_file)?;
-    let moving_names: Vec<&str> = urdf
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|name| moving.contains(name))
-        .collect();
-    let moving_names = moving_names.join(", ");
-    if inertial.mass <= 0.0 {
-        return Err(at_joint(format!(
-            "the links it moves ({moving_names}) have no mass; give them an <inertial>"
-        )));
-    }
-    if inertial.mass > MASS_RANGE.1 {
-        return Err(at_joint(format!(
-            "the links it moves ({moving_names}) weigh {} kg together, more than {} kg",
-            shown(inertial.mass),
-            shown(MASS_RANGE.1)
-        )));
-    }
+    let (inertial, moving_names) = moving_part(&tree, &moving, &poses).map_err(|problem| match problem {
+        Part::Urdf(reason) => in_file(reason),
+        Part::Joint(reason) => at_joint(reason),
+    })?;
     let handle_link = request.handle_link.unwrap_or(&joint.child.link);
     let at_handle = |reason: String| ObjectProblem {
         key: ObjectKey::HandleLink,
@@ -175,6 +158,42 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
         damping: dynamics.damping,
         links: object_links(&urdf, request.urdf, &moving, &poses).map_err(in_file)?,
     })
+}
+
+/// A problem of the moving part: in the URDF's elements, or of the joint's links as a whole.
+enum Part {
+    Urdf(String),
+    Joint(String),
+}
+
+/// The mass properties of the `moving` links as one body, world frame, and their names.
+fn moving_part(
+    tree: &Tree,
+    moving: &HashSet<&str>,
+    poses: &HashMap<&str, Isometry3<f64>>,
+) -> Result<(Inertial, String), Part> {
+    let inertial = tree.lumped_inertial(moving, poses).map_err(Part::Urdf)?;
+    let names: Vec<&str> = tree
+        .urdf
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|name| moving.contains(name))
+        .collect();
+    let names = names.join(", ");
+    if inertial.mass <= 0.0 {
+        return Err(Part::Joint(format!(
+            "the links it moves ({names}) have no mass; give them an <inertial>"
+        )));
+    }
+    if inertial.mass > MASS_RANGE.1 {
+        return Err(Part::Joint(format!(
+            "the links it moves ({names}) weigh {} kg together, more than {} kg",
+            shown(inertial.mass),
+            shown(MASS_RANGE.1)
+        )));
+    }
+    Ok((inertial, names))
 }
 
 /// An object is one tree: one root, and no link on a cycle of joints.

@@ -212,3 +212,211 @@ fn edit_distance(a: &str, b: &str) -> usize {
     }
     row[b.len()]
 }
+
+#[cfg(test)]
+mod tests {
+    use serde::de::{self, Deserialize, Visitor};
+    use serde::forward_to_deserialize_any;
+
+    use super::super::*;
+    use super::*;
+    use crate::scene::schema::values::Named;
+
+    /// The field or variant names serde's derive gives a type.
+    #[derive(Debug)]
+    struct Names(&'static [&'static str]);
+
+    impl std::fmt::Display for Names {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "{:?}", self.0)
+        }
+    }
+
+    impl std::error::Error for Names {}
+
+    impl de::Error for Names {
+        fn custom<T: std::fmt::Display>(_: T) -> Self {
+            Names(&[])
+        }
+    }
+
+    /// A deserializer that only asks a type for its names.
+    struct Introspect;
+
+    impl<'de> de::Deserializer<'de> for Introspect {
+        type Error = Names;
+
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Names> {
+            Err(Names(&[]))
+        }
+
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Names> {
+            Err(Names(fields))
+        }
+
+        fn deserialize_enum<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            variants: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Names> {
+            Err(Names(variants))
+        }
+
+        forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf option
+            unit unit_struct newtype_struct seq tuple tuple_struct map identifier ignored_any
+        }
+    }
+
+    fn names<T: for<'de> Deserialize<'de>>() -> Vec<&'static str> {
+        match T::deserialize(Introspect) {
+            Err(Names(names)) => names.to_vec(),
+            Ok(_) => unreachable!("introspection never deserializes"),
+        }
+    }
+
+    /// The keys KEYS lists directly in `section` for the kind `kind`, the tag aside.
+    fn listed(section: &str, kind: Option<&str>) -> Vec<&'static str> {
+        let prefix = if section.is_empty() {
+            String::new()
+        } else {
+            format!("{section}.")
+        };
+        KEYS.iter()
+            .filter(|d| kind.is_none_or(|k| d.kinds.is_empty() || d.kinds.contains(&k)))
+            .filter_map(|d| d.key.strip_prefix(prefix.as_str()))
+            .filter(|k| !k.contains('.') && !(kind.is_some() && *k == "kind"))
+            .collect()
+    }
+
+    #[test]
+    fn the_key_table_lists_exactly_the_keys_of_the_schema_types() {
+        let tables: [(&str, Option<&str>, Vec<&str>); 15] = [
+            ("", None, names::<SceneFile>()),
+            ("sim", None, names::<SimFile>()),
+            ("robot", None, names::<RobotFile>()),
+            ("mechanism", Some("prismatic"), names::<PrismaticFile>()),
+            ("mechanism", Some("revolute"), names::<RevoluteFile>()),
+            ("mechanism", Some("object"), names::<ObjectFile>()),
+            ("mechanism.latch", None, names::<LatchFile>()),
+            ("grasp", Some("rigid"), names::<RigidGrasp>()),
+            ("grasp", Some("compliant"), names::<CompliantGrasp>()),
+            ("grasp.slip", None, names::<SlipFile>()),
+            ("controller", None, names::<ControllerFile>()),
+            ("controller.estimator", Some("fixed"), names::<FixedEstimator>()),
+            (
+                "controller.estimator",
+                Some("velocity_filter"),
+                names::<VelocityFilterEstimator>(),
+            ),
+            ("stop", None, names::<StopFile>()),
+            ("sensing", None, names::<SensingFile>()),
+        ];
+        let mut schema: Vec<String> = TAGGINGS.iter().map(|t| format!("{}.kind", t.section)).collect();
+        for (section, kind, fields) in &tables {
+            let mut fields: Vec<&str> = fields.iter().copied().filter(|f| !SECTIONS.contains(f)).collect();
+            let mut keys = listed(section, *kind);
+            fields.sort_unstable();
+            keys.sort_unstable();
+            assert_eq!(fields, keys, "[{section}] {kind:?}");
+            schema.extend(fields.iter().map(|f| {
+                if section.is_empty() {
+                    f.to_string()
+                } else {
+                    format!("{section}.{f}")
+                }
+            }));
+        }
+        schema.sort_unstable();
+        schema.dedup();
+        let mut listed: Vec<&str> = KEYS.iter().map(|d| d.key).collect();
+        listed.sort_unstable();
+        assert_eq!(schema, listed, "KEYS and the schema types");
+    }
+
+    #[test]
+    fn the_kinded_enums_have_the_variants_their_tagging_names() {
+        let enums = [names::<MechanismFile>(), names::<GraspFile>(), names::<EstimatorFile>()];
+        for (t, variants) in TAGGINGS.iter().zip(enums) {
+            let mut named: Vec<&str> = t.kinds.to_vec();
+            named.extend(t.chosen_by.map(|(_, v)| v));
+            assert_eq!(variants, named, "{}", t.name);
+            assert!(t.default.is_none_or(|d| t.kinds.contains(&d)));
+            if let Some(default) = t.default {
+                let doc = KEYS.iter().find(|d| d.key == format!("{}.kind", t.section)).unwrap();
+                assert_eq!(doc.default, KeyDefault::Word(default));
+            }
+        }
+    }
+
+    #[test]
+    fn word_defaults_name_the_default_constants() {
+        let word = |key: &str| match KEYS.iter().find(|d| d.key == key).unwrap().default {
+            KeyDefault::Word(w) => w,
+            other => panic!("{key}: {other:?}"),
+        };
+        assert_eq!(word("controller.strategy"), StrategyKind::name(DEFAULT_STRATEGY));
+        assert_eq!(
+            word("controller.orientation"),
+            OrientationMode::name(DEFAULT_ORIENTATION)
+        );
+        assert_eq!(word("controller.nullspace"), NullspaceMode::name(DEFAULT_NULLSPACE));
+        assert_eq!(word("robot.tcp_link"), DEFAULT_TCP_LINK);
+    }
+
+    /// The rows `| `key` | type | default | meaning |` of docs/scene-format.md: (key, default).
+    fn documented() -> Vec<(String, String)> {
+        include_str!("../../../docs/scene-format.md")
+            .lines()
+            .filter(|l| l.starts_with("| `"))
+            .map(|l| {
+                let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+                (cells[1].trim_matches('`').to_string(), cells[3].to_string())
+            })
+            .collect()
+    }
+
+    fn number(text: &str) -> f64 {
+        text.trim_matches(|c: char| c == ',' || c == ';')
+            .parse()
+            .unwrap_or_else(|_| panic!("`{text}` is not a number"))
+    }
+
+    #[test]
+    fn the_scene_format_documents_every_key_with_its_default() {
+        let rows = documented();
+        let keys: Vec<&str> = rows.iter().map(|(k, _)| k.as_str()).collect();
+        let schema: Vec<&str> = KEYS.iter().map(|d| d.key).collect();
+        assert_eq!(keys, schema, "docs/scene-format.md and KEYS list different keys");
+        for (doc, (key, default)) in KEYS.iter().zip(&rows) {
+            match doc.default {
+                KeyDefault::Required => assert!(default.starts_with("required"), "{key}: {default}"),
+                KeyDefault::Number(x) => {
+                    let first = default.split_whitespace().next().unwrap_or_default();
+                    assert_eq!(number(first), x, "{key}: {default}");
+                }
+                KeyDefault::Vector(v) => {
+                    let documented: Vec<f64> = match default.strip_prefix('[') {
+                        Some(list) => list
+                            .split(']')
+                            .next()
+                            .unwrap()
+                            .split(',')
+                            .map(|x| number(x.trim()))
+                            .collect(),
+                        None => vec![number(default); 3],
+                    };
+                    assert_eq!(documented, v, "{key}: {default}");
+                }
+                KeyDefault::Word(w) => assert!(default.starts_with(&format!("`{w}`")), "{key}: {default}"),
+                KeyDefault::Described => assert!(!default.starts_with("required"), "{key}: {default}"),
+            }
+        }
+    }
+}

@@ -1,7 +1,8 @@
 //! The scene file as written: one type per table, every key typed, no other key
 //! accepted. A mechanism, a grasp and an estimator are enums tagged by their table's
 //! `kind`, each variant with the keys of that kind alone, so that a key of another
-//! kind is refused by construction. [`parse`] reads a table into a [`SceneFile`];
+//! kind is refused by construction. A [`Required`] key is refused as missing by the
+//! validation pass, after the keys before it, as a reader of the file would. [`parse`] reads a table into a [`SceneFile`];
 //! ranges and the rules across keys are [`super::validate`]'s.
 
 mod de;
@@ -15,7 +16,7 @@ use toml::{Table, Value};
 
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use crate::error::InputError;
-use values::{Choice, Number, Numbers, Pair, PerJoint, Raw, Text, Texts, Vec3, Whole};
+use values::{Choice, Number, Numbers, Pair, PerJoint, Raw, Required, Text, Texts, Vec3, Whole};
 
 /// The tables of a scene; one the file leaves out is read as empty.
 pub const SECTIONS: [&str; 7] = ["sim", "robot", "mechanism", "grasp", "controller", "stop", "sensing"];
@@ -72,7 +73,7 @@ pub const TAGGINGS: [Tagging; 3] = [
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
-    pub name: Text,
+    pub name: Required<Text>,
     pub description: Option<Text>,
     pub class: Option<Text>,
     pub sim: SimFile,
@@ -89,7 +90,7 @@ pub struct SceneFile {
 #[serde(deny_unknown_fields)]
 pub struct SimFile {
     pub dt: Option<Number>,
-    pub duration: Number,
+    pub duration: Required<Number>,
     pub gravity: Option<Vec3>,
     pub solver_iterations: Option<Number>,
 }
@@ -101,7 +102,7 @@ pub struct RobotFile {
     pub base_position: Option<Vec3>,
     pub base_rpy: Option<Vec3>,
     pub initial_q: Option<Numbers>,
-    pub stiffness: PerJoint,
+    pub stiffness: Required<PerJoint>,
     pub damping_ratio: Option<Number>,
     pub tcp_link: Option<Text>,
     pub package_path: Option<Texts>,
@@ -122,10 +123,10 @@ pub enum MechanismFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PrismaticFile {
-    pub axis: Vec3,
-    pub handle: Vec3,
-    pub mass: Number,
-    pub range: Pair,
+    pub axis: Required<Vec3>,
+    pub handle: Required<Vec3>,
+    pub mass: Required<Number>,
+    pub range: Required<Pair>,
     pub friction: Option<Number>,
     pub damping: Option<Number>,
     pub spring: Option<Number>,
@@ -137,12 +138,12 @@ pub struct PrismaticFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RevoluteFile {
-    pub axis: Vec3,
-    pub hinge: Vec3,
-    pub handle: Vec3,
-    pub mass: Number,
+    pub axis: Required<Vec3>,
+    pub hinge: Required<Vec3>,
+    pub handle: Required<Vec3>,
+    pub mass: Required<Number>,
     pub inertia: Option<Number>,
-    pub range: Pair,
+    pub range: Required<Pair>,
     pub friction: Option<Number>,
     pub damping: Option<Number>,
     pub spring: Option<Number>,
@@ -153,11 +154,11 @@ pub struct RevoluteFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectFile {
-    pub urdf: Text,
-    pub joint: Text,
+    pub urdf: Required<Text>,
+    pub joint: Required<Text>,
     pub base_position: Option<Vec3>,
     pub base_rpy: Option<Vec3>,
-    pub handle: Vec3,
+    pub handle: Required<Vec3>,
     pub handle_link: Option<Text>,
     pub range: Option<Pair>,
     pub friction: Option<Number>,
@@ -170,8 +171,8 @@ pub struct ObjectFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LatchFile {
-    pub release: Number,
-    pub engage: Number,
+    pub release: Required<Number>,
+    pub engage: Required<Number>,
 }
 
 /// `[grasp]`: rigid unless `kind` says otherwise.
@@ -193,8 +194,8 @@ pub struct RigidGrasp {
 #[serde(deny_unknown_fields)]
 pub struct CompliantGrasp {
     pub approach: Option<Vec3>,
-    pub linear_stiffness: Number,
-    pub angular_stiffness: Number,
+    pub linear_stiffness: Required<Number>,
+    pub angular_stiffness: Required<Number>,
     pub linear_damping: Option<Number>,
     pub angular_damping: Option<Number>,
     pub slip: Option<SlipFile>,

@@ -149,6 +149,17 @@ read_with! {
     Raw => |v: &Value| Ok::<_, String>(Raw(v.clone())),
 }
 
+/// A key the file must give where its table applies: read as an `Option`, refused
+/// as missing by the validation pass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Required<T>(pub Option<T>);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Required<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Option::<T>::deserialize(d).map(Required)
+    }
+}
+
 /// A type whose values a scene names by word.
 pub trait Named: Copy + PartialEq + 'static {
     const NAMES: &'static [(&'static str, Self)];

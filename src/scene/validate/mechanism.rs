@@ -11,16 +11,16 @@ use crate::robot::object::{Object, ObjectKey, ObjectRequest, read_object};
 use crate::robot::{plain_path, rotation_from_rpy};
 use crate::scene::defaults::*;
 use crate::scene::schema::keys::scope;
-use crate::scene::schema::values::{Number, Pair};
+use crate::scene::schema::values::{Number, Pair, Required, Text};
 use crate::scene::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
 use crate::scene::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
 
 /// The `[mechanism]` table of the scene file `path`.
 pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile) -> Result<Mechanism, InputError> {
-    let (mut mechanism, latch, play) = match f {
-        MechanismFile::Prismatic(p) => (prismatic(s, &p)?, p.latch, p.play),
-        MechanismFile::Revolute(r) => (revolute(s, &r)?, r.latch, None),
-        MechanismFile::Object(o) => (object(path, s, &o)?, o.latch, o.play),
+    let (latch, play, mut mechanism) = match f {
+        MechanismFile::Prismatic(mut p) => (p.latch.take(), p.play, prismatic(s, p)?),
+        MechanismFile::Revolute(mut r) => (r.latch.take(), None, revolute(s, r)?),
+        MechanismFile::Object(mut o) => (o.latch.take(), o.play, object(path, s, o)?),
     };
     let at_latch = At::new(s.file, "mechanism.latch");
     mechanism.latch = latch.map(|l| read_latch(&at_latch, l, mechanism.range)).transpose()?;
@@ -76,11 +76,11 @@ fn given(kind: MechanismKind, axis: Unit<Vector3<f64>>, handle: Vector3<f64>, ma
     }
 }
 
-fn prismatic(s: &At, p: &PrismaticFile) -> Result<Mechanism, InputError> {
-    let axis = s.direction("axis", p.axis)?;
-    let handle = s.bounded("handle", p.handle, MAX_POSITION, " m")?;
-    let mass = s.within("mass", p.mass, MASS_RANGE, " kg")?;
-    let range = read_range(s, p.range, false)?;
+fn prismatic(s: &At, p: PrismaticFile) -> Result<Mechanism, InputError> {
+    let axis = s.direction("axis", s.required("axis", p.axis)?)?;
+    let handle = s.bounded("handle", s.required("handle", p.handle)?, MAX_POSITION, " m")?;
+    let mass = s.within("mass", s.required("mass", p.mass)?, MASS_RANGE, " kg")?;
+    let range = read_range(s, s.required("range", p.range)?, false)?;
     let mut mechanism = given(MechanismKind::Prismatic, axis, handle, mass, range);
     set_forces(&mut mechanism, forces(s, p.friction, p.damping, p.spring)?);
     Ok(mechanism)
@@ -92,12 +92,17 @@ fn set_forces(mechanism: &mut Mechanism, f: Forces) {
     mechanism.spring = f.spring.unwrap_or(mechanism.spring);
 }
 
-fn revolute(s: &At, r: &RevoluteFile) -> Result<Mechanism, InputError> {
-    let axis = s.direction("axis", r.axis)?;
-    let hinge = s.bounded("hinge", r.hinge, MAX_POSITION, " m")?;
-    let handle = s.bounded("handle", r.handle, MAX_POSITION, " m")?;
-    let mass = s.within("mass", r.mass, MASS_RANGE, " kg")?;
-    let range = read_range(s, r.range, true)?;
+fn revolute(s: &At, r: RevoluteFile) -> Result<Mechanism, InputError> {
+    let axis = s.direction("axis", s.required("axis", r.axis)?)?;
+    let hinge = r
+        .hinge
+        .0
+        .map(|h| s.bounded("hinge", h, MAX_POSITION, " m"))
+        .transpose()?;
+    let handle = s.bounded("handle", s.required("handle", r.handle)?, MAX_POSITION, " m")?;
+    let mass = s.within("mass", s.required("mass", r.mass)?, MASS_RANGE, " kg")?;
+    let hinge = s.required("hinge", Required(hinge))?;
+    let range = read_range(s, s.required("range", r.range)?, true)?;
     let mut mechanism = given(MechanismKind::Revolute { hinge }, axis, handle, mass, range);
     set_forces(&mut mechanism, forces(s, r.friction, r.damping, r.spring)?);
     let inertia = or(r.inertia, 0.0, |x| {
@@ -131,17 +136,19 @@ fn revolute(s: &At, r: &RevoluteFile) -> Result<Mechanism, InputError> {
 }
 
 /// A mechanism from an object URDF (`mechanism.urdf`).
-fn object(path: &Path, s: &At, o: &ObjectFile) -> Result<Mechanism, InputError> {
-    let file = &o.urdf.0;
+fn object(path: &Path, s: &At, o: ObjectFile) -> Result<Mechanism, InputError> {
+    let Text(file) = s.required("urdf", o.urdf)?;
     if file.trim().is_empty() {
         return Err(s.error("urdf", "must name a file"));
     }
-    let urdf = plain_path(file, path.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
+    let urdf = plain_path(&file, path.parent().unwrap_or(Path::new(""))).map_err(|u| s.error("urdf", u.to_string()))?;
+    let Text(joint) = s.required("joint", o.joint)?;
+    let handle = s.required("handle", o.handle)?;
     let forces = forces(s, o.friction, o.damping, o.spring)?;
     let rpy = o.base_rpy.map_or(vector(DEFAULT_OBJECT_RPY), |v| v.0);
     let request = ObjectRequest {
         urdf: &urdf,
-        joint: &o.joint.0,
+        joint: &joint,
         base: Isometry3::from_parts(
             Translation3::from(o.base_position.map_or(vector(DEFAULT_OBJECT_POSITION), |v| v.0)),
             rotation_from_rpy([rpy.x, rpy.y, rpy.z]),
@@ -166,7 +173,7 @@ fn object(path: &Path, s: &At, o: &ObjectFile) -> Result<Mechanism, InputError> 
             .hinge
             .map_or(MechanismKind::Prismatic, |hinge| MechanismKind::Revolute { hinge }),
         axis: object.axis,
-        handle: object.handle_frame.transform_point(&o.handle.0.into()).coords,
+        handle: object.handle_frame.transform_point(&handle.0.into()).coords,
         mass: object.inertial.mass,
         inertia: 0.0,
         com: object.inertial.com,
@@ -269,11 +276,11 @@ fn check_handle_radius(s: &At, mechanism: &Mechanism) -> Result<f64, InputError>
 
 /// The `[mechanism.latch]` table.
 fn read_latch(s: &At, f: LatchFile, range: [f64; 2]) -> Result<Latch, InputError> {
-    let release = s.positive("release", f.release)?;
+    let release = s.positive("release", s.required("release", f.release)?)?;
     if release > MAX_MAGNITUDE {
         return Err(s.out_of_range("release", release, (0.0, MAX_MAGNITUDE), ""));
     }
-    let engage = s.positive("engage", f.engage)?;
+    let engage = s.positive("engage", s.required("engage", f.engage)?)?;
     if engage >= range[1] {
         return Err(s.error(
             "engage",
@@ -288,22 +295,26 @@ pub(super) fn grasp(s: &At, f: GraspFile, mechanism: &Mechanism) -> Result<Grasp
     let (kind, approach, slip) = match f {
         GraspFile::Rigid(r) => (GraspKind::Rigid, r.approach, r.slip),
         GraspFile::Compliant(c) => {
-            let stiffness = |key: &str, x: Number| match s.positive(key, x)? {
-                k if k > MAX_MAGNITUDE => Err(s.out_of_range(key, k, (0.0, MAX_MAGNITUDE), "")),
-                k => Ok(k),
+            let stiffness = |key: &str, x: Required<Number>| {
+                let k = x.0.map(|x| s.positive(key, x)).transpose()?;
+                match k {
+                    Some(k) if k > MAX_MAGNITUDE => Err(s.out_of_range(key, k, (0.0, MAX_MAGNITUDE), "")),
+                    k => Ok(Required(k)),
+                }
             };
-            let linear_stiffness = stiffness("linear_stiffness", c.linear_stiffness)?;
-            let angular_stiffness = stiffness("angular_stiffness", c.angular_stiffness)?;
-            let damping = |key: &str, x: Option<Number>, k: f64| {
-                or(x, DEFAULT_GRASP_DAMPING_TIME * k, |x| {
-                    s.within(key, x, (0.0, MAX_MAGNITUDE), "")
-                })
-            };
+            let linear = stiffness("linear_stiffness", c.linear_stiffness)?;
+            let angular = stiffness("angular_stiffness", c.angular_stiffness)?;
+            let damping =
+                |key: &str, x: Option<Number>| x.map(|x| s.within(key, x, (0.0, MAX_MAGNITUDE), "")).transpose();
+            let linear_damping = damping("linear_damping", c.linear_damping)?;
+            let angular_damping = damping("angular_damping", c.angular_damping)?;
+            let linear_stiffness = s.required("linear_stiffness", linear)?;
+            let angular_stiffness = s.required("angular_stiffness", angular)?;
             let kind = GraspKind::Compliant {
                 linear_stiffness,
                 angular_stiffness,
-                linear_damping: damping("linear_damping", c.linear_damping, linear_stiffness)?,
-                angular_damping: damping("angular_damping", c.angular_damping, angular_stiffness)?,
+                linear_damping: linear_damping.unwrap_or(DEFAULT_GRASP_DAMPING_TIME * linear_stiffness),
+                angular_damping: angular_damping.unwrap_or(DEFAULT_GRASP_DAMPING_TIME * angular_stiffness),
             };
             (kind, c.approach, c.slip)
         }

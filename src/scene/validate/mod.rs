@@ -10,7 +10,7 @@ use nalgebra::{Unit, Vector3};
 use toml::Value;
 
 use super::defaults::*;
-use super::schema::values::{Number, PerJoint, Text, Vec3, Whole};
+use super::schema::values::{Number, PerJoint, Required, Text, Vec3, Whole};
 use super::schema::{ControllerFile, EstimatorFile, RobotFile, SceneFile, SensingFile, SimFile, StopFile};
 use super::sweep::{check_sweep_entry, repeated_sweep_key};
 use super::{
@@ -39,6 +39,11 @@ impl<'a> At<'a> {
             format!("{}.{key}", self.section)
         };
         InputError::new(self.file, key, reason)
+    }
+
+    /// A required key's value, or "missing required key".
+    pub fn required<T>(&self, key: &str, Required(value): Required<T>) -> Result<T, InputError> {
+        value.ok_or_else(|| self.error(key, "missing required key"))
     }
 
     /// "`x` is outside [lower, upper] unit".
@@ -119,7 +124,7 @@ pub(super) fn or<T, U>(
 /// Validates a scene file read from `path`.
 pub(super) fn scene(path: &Path, file: SceneFile) -> Result<Scene, InputError> {
     let root = At::new(path, "");
-    let name = file.name.0;
+    let name = root.required("name", file.name)?.0;
     if name.trim().is_empty() {
         return Err(root.error("name", "must not be empty"));
     }
@@ -156,7 +161,7 @@ fn sim(s: &At, f: SimFile) -> Result<SimSettings, InputError> {
     })?;
     let duration = s.within(
         "duration",
-        f.duration,
+        s.required("duration", f.duration)?,
         (dt, MAX_DURATION),
         " s (one period sim.dt to an hour)",
     )?;
@@ -205,7 +210,13 @@ fn robot(path: &Path, s: &At, f: RobotFile) -> Result<RobotSettings, InputError>
     if let Some(q) = initial_q.iter().flatten().find(|q| q.abs() > MAX_ANGLE) {
         return Err(s.out_of_range("initial_q", *q, (-MAX_ANGLE, MAX_ANGLE), " rad"));
     }
-    let stiffness = per_joint(s, "stiffness", f.stiffness, STIFFNESS_RANGE, " N m/rad")?;
+    let stiffness = per_joint(
+        s,
+        "stiffness",
+        s.required("stiffness", f.stiffness)?,
+        STIFFNESS_RANGE,
+        " N m/rad",
+    )?;
     let armature = or(f.armature, vec![DEFAULT_ARMATURE], |v| {
         per_joint(s, "armature", v, (0.0, MAX_ARMATURE), " kg m^2")
     })?;
