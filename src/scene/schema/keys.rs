@@ -291,7 +291,8 @@ mod tests {
         KEYS.iter()
             .filter(|d| kind.is_none_or(|k| d.kinds.is_empty() || d.kinds.contains(&k)))
             .filter_map(|d| d.key.strip_prefix(prefix.as_str()))
-            .filter(|k| !k.contains('.') && !(kind.is_some() && *k == "kind"))
+            .filter(|k| !k.contains('.'))
+            .filter(|k| kind.is_none() || *k != "kind")
             .collect()
     }
 
