@@ -1,7 +1,5 @@
 //! The defaults of the scene keys a file may leave out, and the ranges of those it sets.
 
-use nalgebra::Vector3;
-
 use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 pub use mechlab_input::bounds::*;
 
@@ -124,8 +122,3 @@ pub const MAX_ENCODER_ERROR: f64 = 0.1;
 pub const MAX_SENSING_DELAY: u64 = 1000;
 /// `sensing.seed` at most: every whole number up to it is exact in a TOML float as well.
 pub const MAX_SEED: u64 = 1 << 53;
-
-/// A 3-vector constant as a vector.
-pub fn vector(v: [f64; 3]) -> Vector3<f64> {
-    Vector3::from(v)
-}

@@ -145,12 +145,12 @@ fn object(path: &Path, s: &At, o: ObjectFile) -> Result<Mechanism, InputError> {
     let Text(joint) = s.required("joint", o.joint)?;
     let handle = s.required("handle", o.handle)?;
     let forces = forces(s, o.friction, o.damping, o.spring)?;
-    let rpy = o.base_rpy.map_or(vector(DEFAULT_OBJECT_RPY), |v| v.0);
+    let rpy = o.base_rpy.map_or(Vector3::from(DEFAULT_OBJECT_RPY), |v| v.0);
     let request = ObjectRequest {
         urdf: &urdf,
         joint: &joint,
         base: Isometry3::from_parts(
-            Translation3::from(o.base_position.map_or(vector(DEFAULT_OBJECT_POSITION), |v| v.0)),
+            Translation3::from(o.base_position.map_or(Vector3::from(DEFAULT_OBJECT_POSITION), |v| v.0)),
             rotation_from_rpy([rpy.x, rpy.y, rpy.z]),
         ),
         handle_link: o.handle_link.as_ref().map(|t| t.0.as_str()),

@@ -165,7 +165,7 @@ fn sim(s: &At, f: SimFile) -> Result<SimSettings, InputError> {
         (dt, MAX_DURATION),
         " s (one period sim.dt to an hour)",
     )?;
-    let gravity = f.gravity.map_or(vector(DEFAULT_GRAVITY), |g| g.0);
+    let gravity = f.gravity.map_or(Vector3::from(DEFAULT_GRAVITY), |g| g.0);
     if gravity.norm() > MAX_GRAVITY {
         return Err(s.error(
             "gravity",
@@ -200,10 +200,10 @@ fn robot(path: &Path, s: &At, f: RobotFile) -> Result<RobotSettings, InputError>
         Some(Text(uri)) if uri.starts_with("package://") => UrdfSource::Package(uri),
         Some(Text(uri)) => UrdfSource::File(plain_path(&uri, scene_dir).map_err(|u| s.error("urdf", u.to_string()))?),
     };
-    let base_position = or(f.base_position, vector(DEFAULT_BASE_POSITION), |v| {
+    let base_position = or(f.base_position, Vector3::from(DEFAULT_BASE_POSITION), |v| {
         s.bounded("base_position", v, MAX_POSITION, " m")
     })?;
-    let rpy = or(f.base_rpy, vector(DEFAULT_BASE_RPY), |v| {
+    let rpy = or(f.base_rpy, Vector3::from(DEFAULT_BASE_RPY), |v| {
         s.bounded("base_rpy", v, MAX_ANGLE, " rad")
     })?;
     let initial_q = f.initial_q.map(|q| q.0);
