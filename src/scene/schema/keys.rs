@@ -319,6 +319,10 @@ mod tests {
             ("stop", None, names::<StopFile>()),
             ("sensing", None, names::<SensingFile>()),
         ];
+        assert!(
+            SECTIONS.iter().all(|t| tables[0].2.contains(t)),
+            "a section the scene type lacks"
+        );
         let mut schema: Vec<String> = TAGGINGS.iter().map(|t| format!("{}.kind", t.section)).collect();
         for (section, kind, fields) in &tables {
             let mut fields: Vec<&str> = fields.iter().copied().filter(|f| !SECTIONS.contains(f)).collect();

@@ -105,23 +105,24 @@ fn revolute(s: &At, r: RevoluteFile) -> Result<Mechanism, InputError> {
     let range = read_range(s, s.required("range", r.range)?, true)?;
     let mut mechanism = given(MechanismKind::Revolute { hinge }, axis, handle, mass, range);
     set_forces(&mut mechanism, forces(s, r.friction, r.damping, r.spring)?);
-    let inertia = or(r.inertia, 0.0, |x| {
-        s.within("inertia", x, (0.0, MAX_INERTIA), " kg m^2")
-    })?;
+    let inertia = r
+        .inertia
+        .map(|x| s.within("inertia", x, (0.0, MAX_INERTIA), " kg m^2"))
+        .transpose()?;
     let radius = check_handle_radius(s, &mechanism)?;
-    // The door's centre of mass lies halfway between hinge and handle.
+    // The door's centre of mass lies halfway between hinge and handle; without an
+    // inertia (or with 0) the door is a uniform slab.
     let minimum = mass * radius * radius / 4.0;
-    mechanism.inertia = if inertia == 0.0 {
-        mass * radius * radius / 3.0
-    } else {
-        inertia
+    mechanism.inertia = match inertia {
+        Some(given) if given != 0.0 => given,
+        _ => mass * radius * radius / 3.0,
     };
     if mechanism.inertia < minimum {
         return Err(s.error(
             "inertia",
             format!(
                 "{} kg m^2 is less than mass * r^2 / 4 = {minimum:.4}, impossible with the centre of mass halfway to the handle",
-                shown(inertia)
+                shown(mechanism.inertia)
             ),
         ));
     }
