@@ -13,7 +13,7 @@ use nalgebra::{Isometry3, Unit, Vector3};
 
 use crate::package::PackagePath;
 use crate::shapes::{Element, ElementKind, MeshSource, shapes, visual_shapes};
-use crate::tree::{Tree, combine, joint_motion, link_inertial, parse_urdf, pose, read_urdf};
+use crate::tree::{Tree, combine, joint_motion, link_inertial, parse_urdf, pose, read_urdf, type_name};
 use crate::values::check_values;
 use mechlab_input::shown;
 use mechlab_kinematics::{AnyRobot, Inertial, Joint, Link, RobotParts, SUPPORTED_JOINT_COUNTS};
@@ -84,12 +84,8 @@ fn build(
 ) -> Result<AnyRobot, UrdfProblem> {
     check_values(urdf).map_err(in_file)?;
     let tree = Tree::new(urdf).map_err(in_file)?;
-    if !tree.links.contains_key(tcp_link) {
-        return Err(problem(
-            UrdfKey::TcpLink,
-            format!("no link named '{tcp_link}' in the URDF"),
-        ));
-    }
+    tree.link(tcp_link)
+        .map_err(|reason| problem(UrdfKey::TcpLink, reason))?;
     let (root, chain) = tree.chain_to(tcp_link).map_err(in_file)?;
     check_chain(&chain, root, tcp_link)?;
     let (mut placement, joints) = place_chain(root, &chain)?;
@@ -121,9 +117,10 @@ fn check_chain(chain: &[&urdf_rs::Joint], root: &str, tcp_link: &str) -> Result<
         return Err(problem(
             UrdfKey::TcpLink,
             format!(
-                "joint '{}' on the chain from '{root}' to '{tcp_link}' is {:?}; the chain to the tool point may hold \
+                "joint '{}' on the chain from '{root}' to '{tcp_link}' is {}; the chain to the tool point may hold \
                  only revolute, continuous and fixed joints",
-                j.name, j.joint_type
+                j.name,
+                type_name(&j.joint_type)
             ),
         ));
     }
@@ -267,7 +264,7 @@ impl<'a> Mimics<'a, '_> {
                     current.name, mimic.joint
                 ));
             }
-            let Some(&next) = self.tree.joints.get(mimic.joint.as_str()) else {
+            let Some(next) = self.tree.joint(&mimic.joint) else {
                 return Err(format!(
                     "'{}' mimics joint '{}', which does not exist",
                     current.name, mimic.joint
@@ -319,8 +316,9 @@ fn locked_position<'a>(joint: &'a urdf_rs::Joint, mimics: &mut Mimics<'a, '_>) -
     for j in [joint, leader] {
         if !matches!(j.joint_type, Revolute | Continuous | Prismatic) {
             return Err(err(format!(
-                "'{}' is {:?}; only revolute, continuous and prismatic side branches can be locked",
-                j.name, j.joint_type
+                "'{}' is {}; only revolute, continuous and prismatic side branches can be locked",
+                j.name,
+                type_name(&j.joint_type)
             )));
         }
     }

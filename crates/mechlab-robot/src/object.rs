@@ -132,9 +132,7 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
         key: ObjectKey::HandleLink,
         reason: format!("{file}: {reason}"),
     };
-    let Some(handle_frame) = poses.get(handle_link) else {
-        return Err(at_handle(format!("no <link name=\"{handle_link}\">")));
-    };
+    tree.link(handle_link).map_err(at_handle)?;
     if !moving.contains(handle_link) {
         return Err(at_handle(format!(
             "<link name=\"{handle_link}\"> does not move with <joint name=\"{}\">; the links it moves: {moving_names}",
@@ -152,7 +150,7 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
             upper,
             travel: if flipped { [-upper, -lower] } else { [lower, upper] },
         }),
-        handle_frame: *handle_frame,
+        handle_frame: poses[handle_link],
         inertial,
         friction: dynamics.friction,
         damping: dynamics.damping,
@@ -215,7 +213,7 @@ fn opening_joint<'a>(tree: &Tree<'a>, file: &str, name: &str) -> Result<&'a urdf
         key: ObjectKey::Joint,
         reason: format!("{file}: {reason}"),
     };
-    let Some(&joint) = tree.joints.get(name) else {
+    let Some(joint) = tree.joint(name) else {
         let names: Vec<String> = tree
             .urdf
             .joints

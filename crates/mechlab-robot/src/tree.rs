@@ -78,8 +78,8 @@ pub fn joint_motion(joint: &urdf_rs::Joint, q: f64) -> Isometry3<f64> {
 /// joint names links that exist, and every moving joint's axis is a direction.
 pub struct Tree<'a> {
     pub urdf: &'a urdf_rs::Robot,
-    pub links: HashMap<&'a str, &'a urdf_rs::Link>,
-    pub joints: HashMap<&'a str, &'a urdf_rs::Joint>,
+    links: HashMap<&'a str, &'a urdf_rs::Link>,
+    joints: HashMap<&'a str, &'a urdf_rs::Joint>,
     parent_joint: HashMap<&'a str, &'a urdf_rs::Joint>,
     children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
     /// The links below a root, parents before children; a link on a cycle is not among them.
@@ -140,6 +140,19 @@ impl<'a> Tree<'a> {
         }
         tree.order = order;
         Ok(tree)
+    }
+
+    /// The link named `name`.
+    pub fn link(&self, name: &str) -> Result<&'a urdf_rs::Link, String> {
+        self.links
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("no <link name=\"{name}\">"))
+    }
+
+    /// The joint named `name`, if there is one.
+    pub fn joint(&self, name: &str) -> Option<&'a urdf_rs::Joint> {
+        self.joints.get(name).copied()
     }
 
     /// The links without a parent joint, in file order.
