@@ -297,3 +297,69 @@ pub fn combine(a: &Inertial, b: &Inertial) -> Inertial {
         inertia: shift(a) + shift(b),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn urdf(joints: &str) -> urdf_rs::Robot {
+        let links: String = ["base", "arm", "tip", "finger"]
+            .iter()
+            .map(|l| format!("<link name=\"{l}\"/>"))
+            .collect();
+        urdf_rs::read_from_string(&format!("<robot name=\"r\">{links}{joints}</robot>")).unwrap()
+    }
+
+    fn joint(name: &str, kind: &str, parent: &str, child: &str) -> String {
+        format!(
+            "<joint name=\"{name}\" type=\"{kind}\"><parent link=\"{parent}\"/><child link=\"{child}\"/>\
+             <origin xyz=\"0 0 1\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>"
+        )
+    }
+
+    #[test]
+    fn the_tree_gives_chains_subtrees_and_poses() {
+        let joints = [
+            joint("shoulder", "prismatic", "base", "arm"),
+            joint("wrist", "fixed", "arm", "tip"),
+            joint("grip", "revolute", "arm", "finger"),
+        ];
+        let urdf = urdf(&joints.concat());
+        let tree = Tree::new(&urdf).unwrap();
+        assert_eq!(tree.roots(), ["base"]);
+        assert!(!tree.has_cycle());
+        let (root, chain) = tree.chain_to("tip").unwrap();
+        let names: Vec<&str> = chain.iter().map(|j| j.name.as_str()).collect();
+        assert_eq!((root, names), ("base", vec!["shoulder", "wrist"]));
+        let mut moved: Vec<&str> = tree.subtree(tree.joint("shoulder").unwrap()).into_iter().collect();
+        moved.sort_unstable();
+        assert_eq!(moved, ["arm", "finger", "tip"]);
+        let poses = tree.poses(Isometry3::identity(), |j| if j.name == "shoulder" { 0.5 } else { 0.0 });
+        assert_eq!(poses["tip"].translation.vector, Vector3::new(0.0, 0.0, 2.5));
+        assert_eq!(tree.link("elbow").unwrap_err(), "no <link name=\"elbow\">");
+    }
+
+    #[test]
+    fn a_cycle_is_below_no_root() {
+        let joints = [joint("a", "fixed", "arm", "tip"), joint("b", "fixed", "tip", "arm")];
+        let urdf = urdf(&joints.concat());
+        let tree = Tree::new(&urdf).unwrap();
+        assert!(tree.has_cycle());
+        assert_eq!(tree.roots(), ["base", "finger"]);
+        assert_eq!(tree.chain_to("tip").unwrap_err(), "the joints form a cycle");
+    }
+
+    #[test]
+    fn a_link_with_two_parents_or_a_missing_link_is_refused() {
+        let two = urdf(&[joint("a", "fixed", "base", "tip"), joint("b", "fixed", "arm", "tip")].concat());
+        assert_eq!(
+            Tree::new(&two).err().unwrap(),
+            "link 'tip' is the child of more than one joint"
+        );
+        let missing = urdf(&joint("a", "fixed", "base", "elbow"));
+        assert_eq!(
+            Tree::new(&missing).err().unwrap(),
+            "joint 'a' names link 'elbow', which does not exist"
+        );
+    }
+}
