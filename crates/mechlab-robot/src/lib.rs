@@ -12,6 +12,8 @@ pub mod tree;
 mod values;
 
 pub use arm::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf};
+/// The model and its algorithms, so that users of the arm need one crate.
+pub use mechlab_kinematics::*;
 pub use mesh::{MAX_MESH_BYTES, load_mesh, mesh_files, shape_files};
 pub use package::{PackagePath, Unresolved, plain_path, resolve};
 pub use tree::rotation_from_rpy;

@@ -9,7 +9,7 @@ use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 
 use super::from_rpose;
-use crate::scene::{GraspKind, GraspSlip};
+use mechlab_scene::{GraspKind, GraspSlip};
 
 /// Stiffness of the pads' contact along the handle for a rigid grasp [N/m]:
 /// 0.1 mm of give at 10 N.

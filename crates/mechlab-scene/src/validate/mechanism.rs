@@ -6,14 +6,14 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, Vector3};
 
 use super::{At, or};
-use crate::error::{InputError, shown};
-use crate::robot::object::{Object, ObjectKey, ObjectRequest, read_object};
-use crate::robot::{plain_path, rotation_from_rpy};
-use crate::scene::defaults::*;
-use crate::scene::schema::keys::scope;
-use crate::scene::schema::values::{Number, Pair, Required, Text};
-use crate::scene::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
-use crate::scene::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
+use crate::defaults::*;
+use crate::schema::keys::scope;
+use crate::schema::values::{Number, Pair, Required, Text};
+use crate::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
+use crate::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
+use mechlab_input::{InputError, shown};
+use mechlab_robot::object::{Object, ObjectKey, ObjectRequest, read_object};
+use mechlab_robot::{plain_path, rotation_from_rpy};
 
 /// The `[mechanism]` table of the scene file `path`.
 pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile) -> Result<Mechanism, InputError> {

@@ -1,14 +1,14 @@
 //! The values of scene keys as a file writes them: each type reads one TOML value and
 //! says in today's words why another will not do. Ranges are checked later, by
-//! [`crate::scene::validate`].
+//! [`crate::validate`].
 
 use nalgebra::Vector3;
 use serde::de::{Deserialize, Deserializer, Error as _};
 use toml::Value;
 
-use crate::control::estimator::EstimatorKind;
-use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
-use crate::error::shown;
+use mechlab_control::estimator::EstimatorKind;
+use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
+use mechlab_input::shown;
 
 /// "a string", "an integer", ...: what a value is, for messages.
 pub fn type_name(value: &Value) -> &'static str {

@@ -9,8 +9,8 @@ use std::fmt;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
-use crate::robot::{JointVector, PoseIkFailure, PoseIkOptions, RobotModel, forward_kinematics, solve_tool_pose};
-use crate::scene::{Mechanism, MechanismKind};
+use crate::{Mechanism, MechanismKind};
+use mechlab_robot::{JointVector, PoseIkFailure, PoseIkOptions, RobotModel, forward_kinematics, solve_tool_pose};
 
 /// How closely the opening path is followed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,7 +69,7 @@ impl fmt::Display for PathFailure {
             } => write!(
                 f,
                 "the tool cannot reach the handle with the grasp's orientation (closest: {} m away, {:.1} deg off)",
-                crate::error::rounded(position_error, 3),
+                mechlab_input::rounded(position_error, 3),
                 angle_error.to_degrees()
             ),
             PathProblem::Singular { manipulability } => {
@@ -113,7 +113,7 @@ pub fn handle_travel(mechanism: &Mechanism, opening: f64) -> f64 {
 
 /// Manipulability sqrt(det(J J^T)) of the tool Jacobian at `q`.
 pub fn manipulability<const N: usize>(robot: &RobotModel<N>, q: &JointVector<N>) -> f64 {
-    crate::robot::start_quality(robot, q).manipulability
+    mechlab_robot::start_quality(robot, q).manipulability
 }
 
 /// Follows the opening from closed (at `q0`, the tool on the handle) to `opening`

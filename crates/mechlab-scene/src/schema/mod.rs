@@ -14,8 +14,8 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::{Table, Value};
 
-use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
-use crate::error::InputError;
+use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
+use mechlab_input::InputError;
 use values::{Choice, Number, Numbers, Pair, PerJoint, Raw, Required, Text, Texts, Vec3, Whole};
 
 /// The tables of a scene; one the file leaves out is read as empty.

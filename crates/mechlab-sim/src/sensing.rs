@@ -3,10 +3,10 @@
 //! `delay` control periods late. The rates are differences of successive
 //! readings, as the robot forms them. Allocation-free after construction.
 
-use crate::control::Measurement;
-use crate::random::{Pcg32, Random};
-use crate::robot::JointVector;
-use crate::scene::SensingSettings;
+use mechlab_control::Measurement;
+use mechlab_random::{Pcg32, Random};
+use mechlab_robot::JointVector;
+use mechlab_scene::SensingSettings;
 
 /// The encoder model of one run: its readings of the last `delay + 2` periods.
 #[derive(Clone, Debug)]

@@ -4,8 +4,8 @@ use std::path::Path;
 
 use toml::Table;
 
-use crate::error::InputError;
-use crate::files::{MAX_SCENE_BYTES, read_capped};
+use mechlab_input::InputError;
+use mechlab_input::{MAX_SCENE_BYTES, read_capped};
 
 /// Reads and parses a scene file without validating it.
 pub fn read_table(path: &Path) -> Result<Table, InputError> {

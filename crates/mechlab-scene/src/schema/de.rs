@@ -18,7 +18,7 @@ use toml_datetime::de::DatetimeDeserializer;
 
 use super::values::{not_one_of, type_name};
 use super::{TAGGINGS, keys};
-use crate::error::InputError;
+use mechlab_input::InputError;
 
 /// What is wrong at a key.
 #[derive(Debug)]

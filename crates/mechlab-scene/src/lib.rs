@@ -5,7 +5,9 @@
 pub mod defaults;
 mod io;
 mod overrides;
+pub mod reach;
 pub mod schema;
+pub mod setup;
 mod sweep;
 mod validate;
 
@@ -14,18 +16,18 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Unit, Vector3};
 use toml::{Table, Value};
 
-use crate::control::estimator::EstimatorKind;
-use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
-use crate::error::InputError;
-pub use crate::robot::object::ObjectLink;
 pub use defaults::*;
 pub use io::{parse_toml, read_table, read_text};
+use mechlab_control::estimator::EstimatorKind;
+use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
+use mechlab_input::InputError;
+pub use mechlab_robot::object::ObjectLink;
 pub use overrides::{Override, apply_overrides, key_parts, parse_value};
 pub use schema::values::{FIXED_ESTIMATOR, STRATEGIES, VELOCITY_FILTER_ESTIMATOR, estimator_name, strategy_name};
 pub use sweep::{check_sweep_entry, is_linked_sweep_key, repeated_sweep_key, sweep_entry_keys, sweep_overrides};
 
 /// The bundled KUKA LWR 4+ description, used when a scene names no URDF.
-pub const BUNDLED_URDF: &str = include_str!("../../assets/lwr4/lwr4.urdf");
+pub const BUNDLED_URDF: &str = include_str!("../../../assets/lwr4/lwr4.urdf");
 
 /// A validated scene: everything a run needs, nothing mutable.
 #[derive(Clone, Debug, PartialEq)]

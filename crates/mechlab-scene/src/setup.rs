@@ -8,13 +8,13 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3};
 
-use crate::error::{InputError, rounded};
 use crate::reach::{PathOptions, follow_opening};
-use crate::robot::{
+use crate::{BUNDLED_URDF, Scene, UrdfSource};
+use mechlab_input::{InputError, rounded};
+use mechlab_robot::{
     AnyRobot, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey, UrdfProblem,
     load_robot, resolve, robot_from_urdf, rotation_from_rpy, start_candidates,
 };
-use crate::scene::{BUNDLED_URDF, Scene, UrdfSource};
 
 mod model;
 pub use model::{

@@ -9,7 +9,7 @@ use parry3d::math::Vector as PVector;
 use parry3d::shape::{SharedShape, TriMesh, TypedShape};
 
 use super::to_rpose;
-use crate::robot::{Geometry, RobotModel, Shape};
+use mechlab_robot::{Geometry, RobotModel, Shape};
 
 /// Segments around a round shape when it is turned into triangles.
 const ROUND_SUBDIVISIONS: u32 = 24;
@@ -150,16 +150,16 @@ pub fn surface(shape: &PlacedShape) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::load_mesh;
+    use mechlab_robot::load_mesh;
 
     /// The convex hull's volume of a test mesh (tests/descriptions) scaled by `scale`.
     fn hull_volume(file: &str, scale: [f64; 3]) -> f32 {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/descriptions/packages/mechlab_test_meshes/meshes")
+            .join("../../tests/descriptions/packages/mechlab_test_meshes/meshes")
             .join(file);
         let parts = load_mesh(&path, scale).unwrap();
         let shape = Shape {
-            geometry: Geometry::Mesh(crate::robot::TriangleMesh::merged(&parts)),
+            geometry: Geometry::Mesh(mechlab_robot::TriangleMesh::merged(&parts)),
             origin: Isometry3::identity(),
             color: None,
         };

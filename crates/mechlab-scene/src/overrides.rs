@@ -5,7 +5,7 @@ use std::path::Path;
 
 use toml::{Table, Value};
 
-use crate::error::InputError;
+use mechlab_input::InputError;
 
 /// One `--set KEY=VALUE` (or one sweep coordinate).
 #[derive(Clone, Debug, PartialEq)]

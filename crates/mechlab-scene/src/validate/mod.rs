@@ -16,9 +16,9 @@ use super::sweep::{check_sweep_entry, repeated_sweep_key};
 use super::{
     ControllerSettings, Grasp, Mechanism, RobotSettings, Scene, SensingSettings, SimSettings, StopSettings, UrdfSource,
 };
-use crate::control::estimator::EstimatorKind;
-use crate::error::{InputError, shown};
-use crate::robot::plain_path;
+use mechlab_control::estimator::EstimatorKind;
+use mechlab_input::{InputError, shown};
+use mechlab_robot::plain_path;
 
 /// The keys of one table, for the errors that name them.
 #[derive(Clone, Copy)]

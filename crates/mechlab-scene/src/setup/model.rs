@@ -3,12 +3,12 @@
 
 use nalgebra::UnitQuaternion;
 
-use crate::control::hierarchy::PinvSettings;
-use crate::control::impedance::JointImpedance;
-use crate::control::limits::{BlockedSettings, JointLimitSettings};
-use crate::control::strategy::StrategyConfig;
-use crate::robot::{JointVector, forward_kinematics};
 use crate::setup::Setup;
+use mechlab_control::hierarchy::PinvSettings;
+use mechlab_control::impedance::JointImpedance;
+use mechlab_control::limits::{BlockedSettings, JointLimitSettings};
+use mechlab_control::strategy::StrategyConfig;
+use mechlab_robot::{JointVector, forward_kinematics};
 
 /// The safety stop and `peak_force_measured` see the grasp force averaged over
 /// this window [s], as behind a force sensor's filter: a single step of the

@@ -2,7 +2,7 @@
 //! the list `docs/scene-format.md` documents, and what an unknown key is told.
 
 use super::{TAGGINGS, values};
-use crate::scene::defaults::*;
+use crate::defaults::*;
 
 /// The default of a key.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -220,7 +220,7 @@ mod tests {
 
     use super::super::*;
     use super::*;
-    use crate::scene::schema::values::Named;
+    use crate::schema::values::Named;
 
     /// The field or variant names serde's derive gives a type.
     #[derive(Debug)]
@@ -377,7 +377,7 @@ mod tests {
 
     /// The rows `| `key` | type | default | meaning |` of docs/scene-format.md: (key, default).
     fn documented() -> Vec<(String, String)> {
-        include_str!("../../../docs/scene-format.md")
+        include_str!("../../../../docs/scene-format.md")
             .lines()
             .filter(|l| l.starts_with("| `"))
             .map(|l| {

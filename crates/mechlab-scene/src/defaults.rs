@@ -1,6 +1,6 @@
 //! The defaults of the scene keys a file may leave out, and the ranges of those it sets.
 
-use crate::control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
+use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 pub use mechlab_input::bounds::*;
 
 /// `sim.dt` [s].

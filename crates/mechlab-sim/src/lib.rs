@@ -13,11 +13,11 @@ pub mod shapes;
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
-use crate::control::Measurement;
-use crate::robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
-use crate::scene::{Grasp, GraspKind, Latch, Mechanism, MechanismKind};
-use crate::setup::Setup;
 use grasp::SlipContact;
+use mechlab_control::Measurement;
+use mechlab_robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
+use mechlab_scene::setup::Setup;
+use mechlab_scene::{Grasp, GraspKind, Latch, Mechanism, MechanismKind};
 use sensing::Sensing;
 
 type RVector = rapier3d::math::Vector;
@@ -59,7 +59,7 @@ fn to_rmatrix(m: &Matrix3<f64>) -> rapier3d::math::Matrix {
 
 /// The rotation that takes the x axis onto `axis` (Rapier joints move along or about their frame's x).
 fn x_onto(axis: &Unit<Vector3<f64>>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_scaled_axis(crate::robot::rotation_between(&Vector3::x(), axis))
+    UnitQuaternion::from_scaled_axis(mechlab_robot::rotation_between(&Vector3::x(), axis))
 }
 
 /// The mechanism as the simulator knows it (ground truth: metrics and logs only).
