@@ -176,11 +176,9 @@ impl<const N: usize> ConstrainedManipulation<N> {
     /// The pull along d task 1 asks for this tick, eq. 12's d^T f + Delta T kappa, with
     /// d^T f at most the last tick's pull plus Delta T kappa: the pull rises at kappa and
     /// never faster than twice that (the margin leaves eq. 12 as it is for an estimate
-    /// that follows the command to within its tick-to-tick noise). With eq. 12 alone,
-    /// d^T f keeps whatever the estimate gained between ticks: once a latch let go and
-    /// the door swung fast (the arm's Jacobian turning quickly), d^T f rose from 22 N to
-    /// 72 N within a second, so the faster door was pulled harder still, up to the
-    /// safety stop.
+    /// that follows the command to within its tick-to-tick noise). Eq. 12 alone keeps
+    /// whatever the estimate gains between ticks, so a mechanism that speeds up (a latch
+    /// letting go) would be pulled ever harder (docs/controller.md).
     fn exploration_pull(&mut self, force: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
         let estimated = d.dot(force);
         let step = self.config.dt * self.config.kappa;
@@ -227,58 +225,8 @@ impl<const N: usize> ConstrainedManipulation<N> {
             Goal::Value(goal),
         )?)?;
 
-        // Tasks 2 (and 3): orientation in the null space of the force task.
-        let rotation = ctx.virtual_tcp.rotation;
-        let (x_ee, y_ee, z_ee) = (
-            rotation * Vector3::x(),
-            rotation * Vector3::y(),
-            rotation * Vector3::z(),
-        );
-        let gain = cfg.orientation_gain;
-        let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
-        if cfg.orientation == OrientationMode::Comply {
-            // sigma_2d = 0 for the moment, with Lambda_2 = 1 / Delta T as for task 1.
-            let goal = Goal::Value(Vector6::zeros());
-            stack.push(Task::new(TaskType::Wrench, rotational(), 1.0 / cfg.dt, goal)?)?;
-        } else if cfg.orientation == OrientationMode::Hold {
-            let goal = Goal::Pose(at(self.initial_rotation));
-            stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?)?;
-        } else {
-            // Task 2: S_2 = T_IR e_6, the rotation about z_ee stays the start's.
-            let goal = Goal::Pose(at(twist_reference(&self.initial_rotation, &z_ee)));
-            stack.push(Task::new(TaskType::CartesianPose, rotation_about([z_ee])?, gain, goal)?)?;
-            // Task 3: sigma_3d_dot = Lambda_3 S_3^T [0; -z_ee x d] (pulling).
-            let turn = -z_ee.cross(d) * gain;
-            let rate = Goal::Rate(Vector6::new(0.0, 0.0, 0.0, turn.x, turn.y, turn.z));
-            if cfg.orientation == OrientationMode::Align {
-                stack.push(Task::new(
-                    TaskType::CartesianPose,
-                    rotation_about([x_ee, y_ee])?,
-                    gain,
-                    rate,
-                )?)?;
-            } else {
-                stack.push(Task::new(TaskType::CartesianPose, rotation_about([x_ee])?, gain, rate)?)?;
-            }
-        }
-
-        // Task 4: the remaining degrees of freedom (section III.D), S = I_n.
-        let all_joints = Subspace::new(SMatrix::<f64, N, N>::identity())?;
-        match cfg.nullspace {
-            NullspaceMode::JointCentering => stack.push(Task::new(
-                TaskType::JointPosition,
-                all_joints,
-                cfg.nullspace_gain,
-                Goal::Value(self.centre),
-            )?)?,
-            NullspaceMode::TorqueMinimization => stack.push(Task::new(
-                TaskType::JointTorque,
-                all_joints,
-                cfg.nullspace_gain,
-                Goal::Value(JointVector::zeros()),
-            )?)?,
-            NullspaceMode::None => {}
-        }
+        push_orientation(&mut stack, cfg, &self.initial_rotation, d)?;
+        push_nullspace(&mut stack, cfg, &self.centre)?;
         stack.diagnostics.level_count = stack.count;
         Ok(*stack.solver.velocity())
     }
@@ -387,6 +335,75 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
 pub fn twist_reference(initial: &UnitQuaternion<f64>, z: &Vector3<f64>) -> UnitQuaternion<f64> {
     let z_init = initial * Vector3::z();
     UnitQuaternion::from_scaled_axis(rotation_between(&z_init, z)) * initial
+}
+
+/// Tasks 2 (and 3) of section III.C: the tool's orientation in the null space of the force task.
+fn push_orientation<const N: usize>(
+    stack: &mut Stack<'_, N>,
+    cfg: &StrategyConfig<N>,
+    initial_rotation: &UnitQuaternion<f64>,
+    d: &Vector3<f64>,
+) -> Result<(), ControlError> {
+    let ctx = stack.ctx;
+    let rotation = ctx.virtual_tcp.rotation;
+    let (x_ee, y_ee, z_ee) = (
+        rotation * Vector3::x(),
+        rotation * Vector3::y(),
+        rotation * Vector3::z(),
+    );
+    let gain = cfg.orientation_gain;
+    let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
+    if cfg.orientation == OrientationMode::Comply {
+        // sigma_2d = 0 for the moment, with Lambda_2 = 1 / Delta T as for task 1.
+        let goal = Goal::Value(Vector6::zeros());
+        stack.push(Task::new(TaskType::Wrench, rotational(), 1.0 / cfg.dt, goal)?)?;
+    } else if cfg.orientation == OrientationMode::Hold {
+        let goal = Goal::Pose(at(*initial_rotation));
+        stack.push(Task::new(TaskType::CartesianPose, rotational(), gain, goal)?)?;
+    } else {
+        // Task 2: S_2 = T_IR e_6, the rotation about z_ee stays the start's.
+        let goal = Goal::Pose(at(twist_reference(initial_rotation, &z_ee)));
+        stack.push(Task::new(TaskType::CartesianPose, rotation_about([z_ee])?, gain, goal)?)?;
+        // Task 3: sigma_3d_dot = Lambda_3 S_3^T [0; -z_ee x d] (pulling).
+        let turn = -z_ee.cross(d) * gain;
+        let rate = Goal::Rate(Vector6::new(0.0, 0.0, 0.0, turn.x, turn.y, turn.z));
+        if cfg.orientation == OrientationMode::Align {
+            stack.push(Task::new(
+                TaskType::CartesianPose,
+                rotation_about([x_ee, y_ee])?,
+                gain,
+                rate,
+            )?)?;
+        } else {
+            stack.push(Task::new(TaskType::CartesianPose, rotation_about([x_ee])?, gain, rate)?)?;
+        }
+    }
+    Ok(())
+}
+
+/// Task 4: the remaining degrees of freedom (section III.D), S = I_n.
+fn push_nullspace<const N: usize>(
+    stack: &mut Stack<'_, N>,
+    cfg: &StrategyConfig<N>,
+    centre: &JointVector<N>,
+) -> Result<(), ControlError> {
+    let all_joints = Subspace::new(SMatrix::<f64, N, N>::identity())?;
+    match cfg.nullspace {
+        NullspaceMode::JointCentering => stack.push(Task::new(
+            TaskType::JointPosition,
+            all_joints,
+            cfg.nullspace_gain,
+            Goal::Value(*centre),
+        )?)?,
+        NullspaceMode::TorqueMinimization => stack.push(Task::new(
+            TaskType::JointTorque,
+            all_joints,
+            cfg.nullspace_gain,
+            Goal::Value(JointVector::zeros()),
+        )?)?,
+        NullspaceMode::None => {}
+    }
+    Ok(())
 }
 
 /// The levels of one tick's hierarchy, with their diagnostics.
