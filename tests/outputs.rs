@@ -1,7 +1,7 @@
 //! What a run writes, value by value, from the command line: the `--json`
 //! summary, every `--trace` column and the recording, checked against each other
 //! and against figures computed here (the URDF's own kinematics and gravity, the
-//! definitions of interface.md), never against the code that wrote them.
+//! definitions in docs/commands.md), never against the code that wrote them.
 
 mod common;
 
@@ -15,7 +15,7 @@ use serde_json::Value;
 
 /// The bundled LWR's joint count.
 const NJ: usize = 7;
-/// The force window of the safety stop and the peak (interface.md: 10 ms).
+/// The force window of the safety stop and the peak (docs/commands.md: 10 ms).
 const FORCE_WINDOW_S: f64 = 0.01;
 
 /// What one `mechlab run --json --trace [--record]` wrote.
@@ -158,7 +158,7 @@ fn assert_summary_is_the_trace_s(out: &Outputs, dt: f64, stop_opening: f64) {
 }
 
 /// The angle between the tool's orientation goal and its orientation, as
-/// interface.md section 5 defines it, for `mode` with the start orientation `start`.
+/// docs/commands.md defines it (`rms_orientation_error`), for `mode` with the start orientation `start`.
 fn orientation_error(mode: &str, start: &UnitQuaternion<f64>, actual: &UnitQuaternion<f64>, d: &Vector3<f64>) -> f64 {
     let goal = match mode {
         "hold" => *start,

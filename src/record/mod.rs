@@ -1,4 +1,4 @@
-//! Rerun recordings of runs (`mechlab run --record FILE.rrd`, interface.md section 3).
+//! Rerun recordings of runs (`mechlab run --record FILE.rrd`; docs/commands.md, "Recordings").
 //!
 //! The 3D scene lives under `/world` and is logged at a decimated rate; of the
 //! time series under `/plots` the two f_perp series get one sample per control
