@@ -2,6 +2,7 @@
 //! folders, random configurations and decoding of recordings.
 #![allow(dead_code)] // each test binary uses a different part
 
+pub mod inputs;
 pub mod oracle;
 
 use std::fs::File;
