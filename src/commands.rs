@@ -11,7 +11,7 @@ use crate::interrupt::interrupt_flag;
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::robot::{PackagePath, mesh_files, resolve, shape_files};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
-use crate::scene::{Override, Scene, UrdfSource, strategy_name};
+use crate::scene::{MechanismKind, Override, Scene, UrdfSource, strategy_name};
 use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
 use crate::trace::TraceWriter;
@@ -29,9 +29,19 @@ pub fn parse_overrides(scene: &Path, sets: &[String]) -> Result<Vec<Override>, I
         .collect()
 }
 
-/// Loads, overrides and fully validates a scene (URDF and start pose included).
+/// Loads, overrides and fully validates a scene (URDF and start pose included); what
+/// the robot's loader changed is said on stderr.
 pub fn prepare(scene: &Path, overrides: &[Override]) -> Result<AnySetup, InputError> {
-    AnySetup::new(Scene::load(scene, overrides)?)
+    let setup = AnySetup::new(Scene::load(scene, overrides)?)?;
+    warn(scene, &setup);
+    Ok(setup)
+}
+
+/// Says on stderr what the robot's loader changed to make its description usable.
+pub fn warn(scene: &Path, setup: &AnySetup) {
+    for warning in setup.warnings() {
+        eprintln!("warning: {}: robot.urdf: {warning}", scene.display());
+    }
 }
 
 /// The files a run of `setup` reads, which no output may overwrite.
@@ -178,27 +188,28 @@ impl<const N: usize> Observer<N> for Progress {
     }
 }
 
-/// A one-paragraph, human-readable account of a run.
-pub fn describe(summary: &Summary) -> String {
+/// A one-paragraph, human-readable account of a run; the opening of a `revolute`
+/// mechanism is given in radians and degrees.
+pub fn describe(summary: &Summary, revolute: bool) -> String {
+    let opening = if revolute {
+        format!("{:.4} rad ({:.1} deg)", summary.opening, summary.opening.to_degrees())
+    } else {
+        format!("{:.4}", summary.opening)
+    };
     let outcome = match summary.outcome {
         Outcome::Opened => format!(
-            "opened to {:.4} in {:.2} s",
-            summary.opening,
+            "opened to {opening} in {:.2} s",
             summary.time_to_open.unwrap_or(summary.sim_time)
         ),
-        Outcome::Timeout => format!(
-            "timeout after {:.2} s at opening {:.4}",
-            summary.sim_time, summary.opening
-        ),
+        Outcome::Timeout => format!("timeout after {:.2} s at opening {opening}", summary.sim_time),
         Outcome::Aborted | Outcome::Diverged => format!(
-            "{} after {:.2} s at opening {:.4}: {}",
+            "{} after {:.2} s at opening {opening}: {}",
             if summary.outcome == Outcome::Aborted {
                 "aborted"
             } else {
                 "diverged"
             },
             summary.sim_time,
-            summary.opening,
             summary.abort_reason.as_deref().unwrap_or("no reason given")
         ),
     };
@@ -279,7 +290,8 @@ fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &At
     if args.json {
         emit(&summary.to_json());
     } else {
-        emit(&describe(&summary));
+        let revolute = setup.scene.mechanism.kind != MechanismKind::Prismatic;
+        emit(&describe(&summary, revolute));
     }
     if interrupt.load(Ordering::SeqCst) {
         Exit::interrupted()

@@ -91,6 +91,7 @@ fn check_scene(path: &Path, overrides: &[Override]) -> Result<(SuiteScene, AnySe
     let mut table = parse_toml(path, &text)?;
     apply_overrides(path, &mut table, overrides)?;
     let setup = AnySetup::new(Scene::from_table(path, &table)?)?;
+    crate::commands::warn(path, &setup);
     let scene = SuiteScene {
         file: path.display().to_string(),
         class: class_of(setup.scene()),

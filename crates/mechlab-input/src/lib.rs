@@ -4,6 +4,7 @@
 
 pub mod bounds;
 mod error;
+pub mod names;
 mod read;
 
 pub use error::{InputError, escaped, rounded, shown};

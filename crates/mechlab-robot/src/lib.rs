@@ -4,14 +4,16 @@
 //! built into a [`mechlab_kinematics`] model, and articulated objects ([`object`]).
 
 mod arm;
+pub mod inertia;
 mod mesh;
 pub mod object;
 mod package;
+pub mod problems;
 pub mod shapes;
 pub mod tree;
 mod values;
 
-pub use arm::{MAX_URDF_BYTES, UrdfKey, UrdfProblem, load_robot, robot_from_urdf};
+pub use arm::{ArmRequest, LoadedArm, MAX_URDF_BYTES, UrdfKey, UrdfProblem, arm_from_urdf, load_arm, robot_from_urdf};
 /// The model and its algorithms, so that users of the arm need one crate.
 pub use mechlab_kinematics::*;
 pub use mesh::{MAX_MESH_BYTES, load_mesh, mesh_files, shape_files};

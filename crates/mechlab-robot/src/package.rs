@@ -4,6 +4,8 @@
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 
+use mechlab_input::names::{closest_first, edit_distance};
+
 /// Where `package://` URIs are looked for, in order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PackagePath {
@@ -37,8 +39,13 @@ impl PackagePath {
 /// Why a file a URDF names cannot be found.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Unresolved {
-    /// No folder on the search path holds a folder of the package's name.
-    UnknownPackage { package: String, searched: Vec<PathBuf> },
+    /// No folder on the search path holds a folder of the package's name; `closest`
+    /// are the package folders there whose names are near it, closest first.
+    UnknownPackage {
+        package: String,
+        searched: Vec<PathBuf>,
+        closest: Vec<String>,
+    },
     /// The candidate files do not exist.
     Missing { tried: Vec<PathBuf> },
     /// The path exists but is not a regular file (a directory, a device, a pipe, a link loop).
@@ -61,11 +68,21 @@ impl std::fmt::Display for Unresolved {
             }
         };
         match self {
-            Unresolved::UnknownPackage { package, searched } => write!(
-                f,
-                "package '{package}' not found: no folder '{package}' in {} (set ROS_PACKAGE_PATH or robot.package_path)",
-                list(searched)
-            ),
+            Unresolved::UnknownPackage {
+                package,
+                searched,
+                closest,
+            } => {
+                write!(
+                    f,
+                    "package '{package}' not found: no folder '{package}' in {} (set ROS_PACKAGE_PATH or robot.package_path)",
+                    list(searched)
+                )?;
+                if !closest.is_empty() {
+                    write!(f, "; the closest packages there: {}", closest.join(", "))?;
+                }
+                Ok(())
+            }
             Unresolved::Missing { tried } => write!(f, "no such file; tried {}", list(tried)),
             Unresolved::NotAFile { path, reason } => write!(f, "{} {reason}", path.display()),
             Unresolved::Unsupported(reason) => f.write_str(reason),
@@ -166,11 +183,32 @@ fn resolve_package(package: &str, inner: &Path, urdf: &Path, packages: &PackageP
     if tried.is_empty() {
         Err(Unresolved::UnknownPackage {
             package: package.to_string(),
+            closest: nearby_packages(package, &searched),
             searched,
         })
     } else {
         Err(Unresolved::Missing { tried })
     }
+}
+
+/// The folders in `roots` whose names lie within half the length of `package` (at
+/// least 2) in edit distance, closest first.
+fn nearby_packages(package: &str, roots: &[PathBuf]) -> Vec<String> {
+    let within = (package.chars().count() / 2).max(2);
+    let mut names: Vec<String> = roots
+        .iter()
+        .filter_map(|root| std::fs::read_dir(root).ok())
+        .flat_map(|entries| entries.filter_map(Result::ok))
+        .filter(|entry| entry.path().is_dir())
+        .filter_map(|entry| entry.file_name().into_string().ok())
+        .filter(|name| edit_distance(package, name) <= within)
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    closest_first(package, names.iter().map(String::as_str))
+        .into_iter()
+        .map(str::to_string)
+        .collect()
 }
 
 #[cfg(test)]
@@ -246,8 +284,13 @@ mod tests {
             roots: vec![tree.0.join("a")],
         };
         match resolve("package://nopkg/m.stl", &urdf, &packages) {
-            Err(Unresolved::UnknownPackage { package, searched }) => {
+            Err(Unresolved::UnknownPackage {
+                package,
+                searched,
+                closest,
+            }) => {
                 assert_eq!(package, "nopkg");
+                assert_eq!(closest, ["pkg"]);
                 assert_eq!(searched[0], tree.0.join("a"));
                 assert!(searched.contains(&tree.0.join("desc")));
             }

@@ -5,15 +5,13 @@
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::JointType;
 
+use crate::inertia::{combine, link_inertial, own_body_problem};
 use crate::mesh::xml_nesting_problem;
+use crate::problems::Problems;
 use mechlab_kinematics::Inertial;
-
-/// The least principal moment of inertia of a link with mass [kg m^2] (a 1 g bead of 0.1 mm
-/// has 1e-11): the engine inverts it in f32.
-pub const MIN_INERTIA: f64 = 1e-12;
 
 /// Fixed-axis roll, pitch, yaw (URDF and scene convention): R = Rz(yaw) Ry(pitch) Rx(roll).
 pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
@@ -87,11 +85,13 @@ pub struct Tree<'a> {
 }
 
 impl<'a> Tree<'a> {
+    /// The tree of `urdf`, or every problem that keeps it from being one.
     pub fn new(urdf: &'a urdf_rs::Robot) -> Result<Tree<'a>, String> {
+        let mut problems = Problems::default();
         let mut links = HashMap::new();
         for link in &urdf.links {
             if links.insert(link.name.as_str(), link).is_some() {
-                return Err(format!("two links are named '{}'", link.name));
+                problems.push(format!("two links are named '{}'", link.name));
             }
         }
         let mut joints = HashMap::new();
@@ -99,18 +99,23 @@ impl<'a> Tree<'a> {
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         for joint in &urdf.joints {
             if joints.insert(joint.name.as_str(), joint).is_some() {
-                return Err(format!("two joints are named '{}'", joint.name));
+                problems.push(format!("two joints are named '{}'", joint.name));
             }
-            for name in [&joint.parent.link, &joint.child.link] {
-                if !links.contains_key(name.as_str()) {
-                    return Err(format!(
-                        "joint '{}' names link '{name}', which does not exist",
-                        joint.name
-                    ));
-                }
+            let missing: Vec<&String> = [&joint.parent.link, &joint.child.link]
+                .into_iter()
+                .filter(|name| !links.contains_key(name.as_str()))
+                .collect();
+            for name in &missing {
+                problems.push(format!(
+                    "joint '{}' names link '{name}', which does not exist",
+                    joint.name
+                ));
+            }
+            if !missing.is_empty() {
+                continue;
             }
             if parent_joint.insert(joint.child.link.as_str(), joint).is_some() {
-                return Err(format!(
+                problems.push(format!(
                     "link '{}' is the child of more than one joint",
                     joint.child.link
                 ));
@@ -118,12 +123,13 @@ impl<'a> Tree<'a> {
             children.entry(joint.parent.link.as_str()).or_default().push(joint);
             let axis = Vector3::from(*joint.axis.xyz);
             if is_moving(joint) && !(all_finite(axis.as_slice()) && axis.norm() > 1e-9) {
-                return Err(format!(
+                problems.push(format!(
                     "joint '{}': axis {:?} is not a direction",
                     joint.name, *joint.axis.xyz
                 ));
             }
         }
+        problems.into_result()?;
         let mut tree = Tree {
             urdf,
             links,
@@ -153,6 +159,21 @@ impl<'a> Tree<'a> {
     /// The joint named `name`, if there is one.
     pub fn joint(&self, name: &str) -> Option<&'a urdf_rs::Joint> {
         self.joints.get(name).copied()
+    }
+
+    /// The joint whose child is `link`, if it has one.
+    pub fn parent_joint(&self, link: &str) -> Option<&'a urdf_rs::Joint> {
+        self.parent_joint.get(link).copied()
+    }
+
+    /// Every link's name, in file order.
+    pub fn link_names(&self) -> impl Iterator<Item = &'a str> + '_ {
+        self.urdf.links.iter().map(|l| l.name.as_str())
+    }
+
+    /// Every joint's name, in file order.
+    pub fn joint_names(&self) -> impl Iterator<Item = &'a str> + '_ {
+        self.urdf.joints.iter().map(|j| j.name.as_str())
     }
 
     /// The links without a parent joint, in file order.
@@ -227,74 +248,20 @@ impl<'a> Tree<'a> {
     }
 
     /// The mass properties of the links in `group` as one rigid body, in the frame
-    /// `frames` places them in.
+    /// `frames` places them in; each link with mass must be one the engine could move
+    /// alone (see [`own_body_problem`]): every problem is reported.
     pub fn lumped_inertial(
         &self,
         group: &HashSet<&str>,
         frames: &HashMap<&str, Isometry3<f64>>,
     ) -> Result<Inertial, String> {
         let mut total = Inertial::massless();
+        let mut problems = Problems::default();
         for link in self.urdf.links.iter().filter(|l| group.contains(l.name.as_str())) {
-            total = combine(&total, &link_inertial(link, &frames[link.name.as_str()])?);
+            problems.extend(own_body_problem(link));
+            total = combine(&total, &link_inertial(link, &frames[link.name.as_str()]));
         }
-        Ok(total)
-    }
-}
-
-/// A link's inertial expressed in the frame `frame` places the link in (its numbers in
-/// range: see [`crate::values::check_values`]).
-pub fn link_inertial(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Inertial, String> {
-    let i = &link.inertial;
-    let err = |reason: String| format!("link '{}' <inertial>: {reason}", link.name);
-    let m = i.mass.value;
-    let t = &i.inertia;
-    let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
-    if m > 0.0 {
-        let eig = local.symmetric_eigenvalues();
-        let (a, b, c) = (eig[0], eig[1], eig[2]);
-        let tol = 1e-12 * (a.abs() + b.abs() + c.abs()).max(1e-12);
-        if eig.min() <= 0.0 {
-            return Err(err(format!(
-                "inertia is not positive definite (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
-            )));
-        }
-        if eig.min() < MIN_INERTIA {
-            return Err(err(format!(
-                "a principal moment of inertia is below {MIN_INERTIA:e} kg m^2 (principal moments {a:.3e}, {b:.3e}, \
-                 {c:.3e}); the engine cannot invert it in f32"
-            )));
-        }
-        if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-            return Err(err(format!(
-                "inertia violates the triangle inequality (principal moments {a:.3e}, {b:.3e}, {c:.3e})"
-            )));
-        }
-    }
-    let in_link = pose(&i.origin);
-    let placed = frame * in_link;
-    let r = placed.rotation.to_rotation_matrix();
-    Ok(Inertial {
-        mass: m,
-        com: placed.translation.vector,
-        inertia: r.matrix() * local * r.matrix().transpose(),
-    })
-}
-
-/// Two rigidly joined mass distributions as one (parallel-axis theorem).
-pub fn combine(a: &Inertial, b: &Inertial) -> Inertial {
-    let mass = a.mass + b.mass;
-    if mass <= 0.0 {
-        return Inertial::massless();
-    }
-    let com = (a.com * a.mass + b.com * b.mass) / mass;
-    let shift = |i: &Inertial| {
-        let r = i.com - com;
-        i.inertia + i.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
-    };
-    Inertial {
-        mass,
-        com,
-        inertia: shift(a) + shift(b),
+        problems.into_result().map(|()| total)
     }
 }
 

@@ -1,5 +1,7 @@
 //! The numbers of a URDF (robot or object) within the ranges the scene keys have.
 
+use crate::inertia::physical_problem;
+use crate::problems::Problems;
 use mechlab_input::bounds::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
 use mechlab_input::shown;
 
@@ -33,80 +35,107 @@ fn origin_problem(origin: &urdf_rs::Pose) -> Option<String> {
 
 /// Every number of a URDF (robot or object) within the ranges the scene keys have,
 /// so that none overflows or vanishes in the engine's f32: masses, inertias,
-/// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`crate::shapes::shapes`]). The reason names the element.
+/// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`crate::shapes::shapes`]).
+/// Every problem is reported, each naming its element.
 pub fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
+    checked(urdf, |_| None)
+}
+
+/// [`check_values`] for a robot, and every link's inertia physical (see
+/// [`physical_problem`]): each link's own may be zero or a point, as it is lumped
+/// into the body it is fixed to.
+pub fn check_robot_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
+    checked(urdf, physical_problem)
+}
+
+/// Every value problem, and where a link's numbers are in range, `link_check`'s.
+fn checked(urdf: &urdf_rs::Robot, link_check: impl Fn(&urdf_rs::Link) -> Option<String>) -> Result<(), String> {
+    let mut problems = Problems::default();
     for link in &urdf.links {
-        let i = &link.inertial;
-        let m = i.mass.value;
-        if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
-            return Err(format!(
-                "link '{}' <inertial> <mass value=\"{}\">: outside [{}, {}] kg (or 0 for a link without mass)",
-                link.name,
-                shown(m),
-                shown(MASS_RANGE.0),
-                shown(MASS_RANGE.1)
-            ));
+        let values = link_value_problems(link);
+        if values.is_empty() {
+            problems.extend(link_check(link));
         }
-        let t = &i.inertia;
-        let moments = [
-            ("ixx", t.ixx),
-            ("ixy", t.ixy),
-            ("ixz", t.ixz),
-            ("iyy", t.iyy),
-            ("iyz", t.iyz),
-            ("izz", t.izz),
-        ];
-        let problem = out_of(&moments, (-MAX_INERTIA, MAX_INERTIA), " kg m^2")
-            .map(|reason| format!("<inertia>: {reason}"))
-            .or_else(|| origin_problem(&i.origin));
-        if let Some(reason) = problem {
-            return Err(format!("link '{}' <inertial> {reason}", link.name));
-        }
-        let origins = link
-            .visual
-            .iter()
-            .map(|v| ("visual", &v.origin))
-            .chain(link.collision.iter().map(|c| ("collision", &c.origin)));
-        for (kind, origin) in origins {
-            if let Some(reason) = origin_problem(origin) {
-                return Err(format!("link '{}' <{kind}> {reason}", link.name));
-            }
+        problems.extend(values);
+    }
+    problems.extend(urdf.joints.iter().filter_map(joint_value_problem));
+    problems.into_result()
+}
+
+/// The problems of a link's numbers: its mass, its inertia (or its `<inertial>`
+/// origin), and the origins of its shapes.
+fn link_value_problems(link: &urdf_rs::Link) -> Vec<String> {
+    let mut problems = Vec::new();
+    let i = &link.inertial;
+    let m = i.mass.value;
+    if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
+        problems.push(format!(
+            "link '{}' <inertial> <mass value=\"{}\">: outside [{}, {}] kg (or 0 for a link without mass)",
+            link.name,
+            shown(m),
+            shown(MASS_RANGE.0),
+            shown(MASS_RANGE.1)
+        ));
+    }
+    let t = &i.inertia;
+    let moments = [
+        ("ixx", t.ixx),
+        ("ixy", t.ixy),
+        ("ixz", t.ixz),
+        ("iyy", t.iyy),
+        ("iyz", t.iyz),
+        ("izz", t.izz),
+    ];
+    let problem = out_of(&moments, (-MAX_INERTIA, MAX_INERTIA), " kg m^2")
+        .map(|reason| format!("<inertia>: {reason}"))
+        .or_else(|| origin_problem(&i.origin));
+    if let Some(reason) = problem {
+        problems.push(format!("link '{}' <inertial> {reason}", link.name));
+    }
+    let origins = link
+        .visual
+        .iter()
+        .map(|v| ("visual", &v.origin))
+        .chain(link.collision.iter().map(|c| ("collision", &c.origin)));
+    for (kind, origin) in origins {
+        if let Some(reason) = origin_problem(origin) {
+            problems.push(format!("link '{}' <{kind}> {reason}", link.name));
         }
     }
-    for joint in &urdf.joints {
-        let l = &joint.limit;
-        let d = joint.dynamics.clone().unwrap_or_default();
-        let bound = (-MAX_POSITION, MAX_POSITION);
-        let problem = origin_problem(&joint.origin)
-            .or_else(|| {
-                out_of(&[("lower", l.lower), ("upper", l.upper)], bound, "")
-                    .or_else(|| {
-                        out_of(
-                            &[("effort", l.effort), ("velocity", l.velocity)],
-                            (0.0, MAX_MAGNITUDE),
-                            "",
-                        )
-                    })
-                    .map(|reason| format!("<limit>: {reason}"))
-            })
-            .or_else(|| {
-                out_of(
-                    &[("damping", d.damping), ("friction", d.friction)],
-                    (0.0, MAX_MAGNITUDE),
-                    "",
-                )
-                .map(|reason| format!("<dynamics>: {reason}"))
-            })
-            .or_else(|| {
-                let mimic = joint.mimic.as_ref()?;
-                let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
-                out_of(&[("multiplier", m)], (-MAX_MAGNITUDE, MAX_MAGNITUDE), "")
-                    .or_else(|| out_of(&[("offset", o)], bound, ""))
-                    .map(|reason| format!("<mimic>: {reason}"))
-            });
-        if let Some(reason) = problem {
-            return Err(format!("joint '{}' {reason}", joint.name));
-        }
-    }
-    Ok(())
+    problems
+}
+
+/// The first problem of a joint's numbers: its origin, `<limit>`, `<dynamics>`, `<mimic>`.
+fn joint_value_problem(joint: &urdf_rs::Joint) -> Option<String> {
+    let l = &joint.limit;
+    let d = joint.dynamics.clone().unwrap_or_default();
+    let bound = (-MAX_POSITION, MAX_POSITION);
+    let problem = origin_problem(&joint.origin)
+        .or_else(|| {
+            out_of(&[("lower", l.lower), ("upper", l.upper)], bound, "")
+                .or_else(|| {
+                    out_of(
+                        &[("effort", l.effort), ("velocity", l.velocity)],
+                        (0.0, MAX_MAGNITUDE),
+                        "",
+                    )
+                })
+                .map(|reason| format!("<limit>: {reason}"))
+        })
+        .or_else(|| {
+            out_of(
+                &[("damping", d.damping), ("friction", d.friction)],
+                (0.0, MAX_MAGNITUDE),
+                "",
+            )
+            .map(|reason| format!("<dynamics>: {reason}"))
+        })
+        .or_else(|| {
+            let mimic = joint.mimic.as_ref()?;
+            let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+            out_of(&[("multiplier", m)], (-MAX_MAGNITUDE, MAX_MAGNITUDE), "")
+                .or_else(|| out_of(&[("offset", o)], bound, ""))
+                .map(|reason| format!("<mimic>: {reason}"))
+        });
+    problem.map(|reason| format!("joint '{}' {reason}", joint.name))
 }

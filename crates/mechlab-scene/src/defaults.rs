@@ -18,6 +18,10 @@ pub const DEFAULT_BASE_RPY: [f64; 3] = [0.0; 3];
 pub const DEFAULT_DAMPING_RATIO: f64 = 0.7;
 /// `robot.tcp_link`: the URDF link of the tool point.
 pub const DEFAULT_TCP_LINK: &str = "tcp";
+/// `robot.tcp_offset`: the tool point in the frame of `robot.tcp_link` [m].
+pub const DEFAULT_TCP_OFFSET: [f64; 3] = [0.0; 3];
+/// `robot.tcp_rpy`: the tool frame's orientation in the frame of `robot.tcp_link` [rad].
+pub const DEFAULT_TCP_RPY: [f64; 3] = [0.0; 3];
 /// `robot.armature`, every joint [kg m^2].
 pub const DEFAULT_ARMATURE: f64 = 0.0;
 /// `robot.joint_friction`, every joint [N m].
@@ -105,6 +109,9 @@ pub const MAX_JOINT_FRICTION: f64 = 1000.0;
 pub const MAX_PLAY: f64 = 0.05;
 /// The least distance of a revolute mechanism's handle from its hinge axis [m].
 pub const MIN_HANDLE_RADIUS: f64 = 0.02;
+/// For an approach within this of vertical [deg], `mechanism.hinge_side`'s up is the
+/// horizontal direction from the robot's base to the handle instead of world z.
+pub const MAX_HINGE_VIEW_TILT_DEG: f64 = 10.0;
 /// The smallest opening a run may aim at [m or rad] (`stop.opening`, the range end):
 /// ten times the tolerance within which a mechanism counts as open.
 pub const MIN_TRAVEL: f64 = 1e-3;

@@ -84,6 +84,14 @@ pub struct RobotSettings {
     pub stiffness: Vec<f64>,
     pub damping_ratio: f64,
     pub tcp_link: String,
+    /// `robot.base_link`: where the arm starts; `None`: the URDF's root.
+    pub base_link: Option<String>,
+    /// `robot.locked_joints`: joints held at a value [rad or m], in file order.
+    pub locked_joints: Vec<(String, f64)>,
+    /// `robot.tcp_offset`: the tool point in the frame of `tcp_link` [m].
+    pub tcp_offset: Vector3<f64>,
+    /// `robot.tcp_rpy`: the tool frame's orientation in the frame of `tcp_link` [rad].
+    pub tcp_rpy: [f64; 3],
     /// `robot.package_path`: folders for `package://` meshes, resolved against the scene's folder.
     pub package_path: Vec<PathBuf>,
     /// Reflected motor inertia per joint [kg m^2] (Rapier's multibody armature): one number or one per joint.

@@ -6,14 +6,14 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::reach::{PathOptions, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
-    AnyRobot, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey, UrdfProblem,
-    load_robot, resolve, robot_from_urdf, rotation_from_rpy, start_candidates,
+    AnyRobot, ArmRequest, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey,
+    UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
 };
 
 mod model;
@@ -36,6 +36,9 @@ pub struct Setup<const N: usize> {
     pub joint_friction: JointVector<N>,
     /// Start configuration: the tool point on the handle, z along `grasp.approach`.
     pub q0: JointVector<N>,
+    /// What was changed in the robot's description to make it usable (see
+    /// [`mechlab_robot::LoadedArm`]).
+    pub warnings: Vec<String>,
 }
 
 /// A set-up scene for a robot of one of the supported joint counts.
@@ -61,30 +64,45 @@ impl AnySetup {
     /// Loads the scene's robot, checks the per-joint keys against it and solves the start pose.
     pub fn new(scene: Scene) -> Result<AnySetup, InputError> {
         let settings = &scene.robot;
-        let base = Isometry3::from_parts(
-            Translation3::from(settings.base_position),
-            rotation_from_rpy(settings.base_rpy),
-        );
+        let tool = (settings.tcp_offset != Vector3::zeros() || settings.tcp_rpy != [0.0; 3]).then(|| {
+            Isometry3::from_parts(
+                Translation3::from(settings.tcp_offset),
+                rotation_from_rpy(settings.tcp_rpy),
+            )
+        });
+        let request = ArmRequest {
+            tcp_link: &settings.tcp_link,
+            base_link: settings.base_link.as_deref(),
+            locked_joints: &settings.locked_joints,
+            tool,
+            base: Isometry3::from_parts(
+                Translation3::from(settings.base_position),
+                rotation_from_rpy(settings.base_rpy),
+            ),
+        };
         let packages = PackagePath::from_environment(&settings.package_path);
-        let robot = match &settings.urdf {
-            UrdfSource::Bundled => robot_from_urdf(BUNDLED_URDF, &settings.tcp_link, base),
-            UrdfSource::File(path) => load_robot(path, &settings.tcp_link, base, &packages),
+        let loaded = match &settings.urdf {
+            UrdfSource::Bundled => arm_from_urdf(BUNDLED_URDF, &request),
+            UrdfSource::File(path) => load_arm(path, &request, &packages),
             UrdfSource::Package(uri) => {
                 let path = resolve(uri, &scene.path, &packages)
                     .map_err(|u| InputError::new(&scene.path, "robot.urdf", format!("'{uri}': {u}")))?;
-                load_robot(&path, &settings.tcp_link, base, &packages)
+                load_arm(&path, &request, &packages)
             }
         }
         .map_err(|UrdfProblem { key, reason }| {
             let key = match key {
                 UrdfKey::File => "robot.urdf",
                 UrdfKey::TcpLink => "robot.tcp_link",
+                UrdfKey::BaseLink => "robot.base_link",
+                UrdfKey::LockedJoints => "robot.locked_joints",
             };
             InputError::new(&scene.path, key, reason)
         })?;
-        Ok(match robot {
-            AnyRobot::Six(model) => AnySetup::Six(Setup::new(scene, model)?),
-            AnyRobot::Seven(model) => AnySetup::Seven(Setup::new(scene, model)?),
+        let warnings = loaded.warnings;
+        Ok(match loaded.robot {
+            AnyRobot::Six(model) => AnySetup::Six(Setup::new(scene, model, warnings)?),
+            AnyRobot::Seven(model) => AnySetup::Seven(Setup::new(scene, model, warnings)?),
         })
     }
 
@@ -99,6 +117,11 @@ impl AnySetup {
             AnySetup::Six(_) => 6,
             AnySetup::Seven(_) => 7,
         }
+    }
+
+    /// What was changed in the robot's description to make it usable, each naming its link.
+    pub fn warnings(&self) -> &[String] {
+        crate::with_setup!(self, s => &s.warnings)
     }
 
     /// The start configuration, one angle per joint.
@@ -164,8 +187,9 @@ fn start_error<const N: usize>(
 }
 
 impl<const N: usize> Setup<N> {
-    /// Checks `scene`'s per-joint keys against `robot` and solves the start pose.
-    pub fn new(scene: Scene, robot: RobotModel<N>) -> Result<Setup<N>, InputError> {
+    /// Checks `scene`'s per-joint keys against `robot` and solves the start pose;
+    /// `warnings` are the robot loader's.
+    pub fn new(scene: Scene, robot: RobotModel<N>, warnings: Vec<String>) -> Result<Setup<N>, InputError> {
         let settings = &scene.robot;
         let per_joint = |key: &str, values: &[f64], one_for_all: bool| -> Result<JointVector<N>, InputError> {
             match values.len() {
@@ -233,6 +257,7 @@ impl<const N: usize> Setup<N> {
             armature,
             joint_friction,
             q0,
+            warnings,
         })
     }
 }

@@ -3,6 +3,7 @@
 
 use super::{TAGGINGS, values};
 use crate::defaults::*;
+use mechlab_input::names::edit_distance;
 
 /// The default of a key.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +47,7 @@ const GIVEN: &[&str] = &["prismatic", "revolute"];
 const OBJECT: &[&str] = &["object"];
 const SLIDING: &[&str] = &["prismatic", "object"];
 const REVOLUTE: &[&str] = &["revolute"];
+const TURNING: &[&str] = &["revolute", "object"];
 const COMPLIANT: &[&str] = &["compliant"];
 const FILTER: &[&str] = &[values::VELOCITY_FILTER_ESTIMATOR];
 
@@ -67,15 +69,22 @@ pub const KEYS: &[KeyDoc] = &[
     key("robot.stiffness", Required),
     key("robot.damping_ratio", Number(DEFAULT_DAMPING_RATIO)),
     key("robot.tcp_link", Word(DEFAULT_TCP_LINK)),
+    key("robot.base_link", Described),
+    key("robot.locked_joints", Described),
+    key("robot.tcp_offset", Vector(DEFAULT_TCP_OFFSET)),
+    key("robot.tcp_rpy", Vector(DEFAULT_TCP_RPY)),
     key("robot.armature", Number(DEFAULT_ARMATURE)),
     key("robot.joint_friction", Number(DEFAULT_JOINT_FRICTION)),
     kinded("mechanism.kind", GIVEN, Required),
     kinded("mechanism.axis", GIVEN, Required),
     kinded("mechanism.hinge", REVOLUTE, Required),
+    kinded("mechanism.hinge_side", REVOLUTE, Described),
+    kinded("mechanism.hinge_distance", REVOLUTE, Required),
     key("mechanism.handle", Required),
     kinded("mechanism.mass", GIVEN, Required),
     kinded("mechanism.inertia", REVOLUTE, Described),
     key("mechanism.range", Required),
+    kinded("mechanism.range_deg", TURNING, Described),
     key("mechanism.friction", Number(DEFAULT_FRICTION)),
     key("mechanism.damping", Number(DEFAULT_DAMPING)),
     key("mechanism.spring", Number(DEFAULT_SPRING)),
@@ -118,6 +127,7 @@ pub const KEYS: &[KeyDoc] = &[
     ),
     kinded("controller.estimator.min_speed", FILTER, Number(DEFAULT_MIN_SPEED)),
     key("stop.opening", Described),
+    key("stop.opening_deg", Described),
     key("stop.max_force", Number(DEFAULT_MAX_FORCE)),
     key("sensing.encoder_noise", Number(DEFAULT_ENCODER_NOISE)),
     key("sensing.encoder_resolution", Number(DEFAULT_ENCODER_RESOLUTION)),
@@ -195,22 +205,6 @@ pub fn refusal(section: &str, kind: Option<&str>, key: &str, expected: &[&str]) 
         .map(|(_, k)| format!(" (did you mean `{k}`?)"))
         .unwrap_or_default();
     format!("unknown key{hint}; allowed here: {}", allowed.join(", "))
-}
-
-/// Levenshtein distance, for "did you mean" hints.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let substitution = diagonal + usize::from(ca != *cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
-        }
-    }
-    row[b.len()]
 }
 
 #[cfg(test)]

@@ -16,7 +16,9 @@ use toml::{Table, Value};
 
 use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use mechlab_input::InputError;
-use values::{Choice, Number, Numbers, Pair, PerJoint, Raw, Required, Text, Texts, Vec3, Whole};
+use values::{
+    Choice, HingeSide, NamedNumbers, Number, Numbers, Pair, PerJoint, Raw, Required, Text, Texts, Vec3, Whole,
+};
 
 /// The tables of a scene; one the file leaves out is read as empty.
 pub const SECTIONS: [&str; 7] = ["sim", "robot", "mechanism", "grasp", "controller", "stop", "sensing"];
@@ -105,6 +107,10 @@ pub struct RobotFile {
     pub stiffness: Required<PerJoint>,
     pub damping_ratio: Option<Number>,
     pub tcp_link: Option<Text>,
+    pub base_link: Option<Text>,
+    pub locked_joints: Option<NamedNumbers>,
+    pub tcp_offset: Option<Vec3>,
+    pub tcp_rpy: Option<Vec3>,
     pub package_path: Option<Texts>,
     pub armature: Option<PerJoint>,
     pub joint_friction: Option<PerJoint>,
@@ -134,16 +140,20 @@ pub struct PrismaticFile {
     pub play: Option<Number>,
 }
 
-/// A door: it opens about `axis` through `hinge`.
+/// A door: it opens about `axis` through `hinge`, or about the edge `hinge_side`
+/// `hinge_distance` from the handle.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RevoluteFile {
     pub axis: Required<Vec3>,
     pub hinge: Required<Vec3>,
+    pub hinge_side: Option<Choice<HingeSide>>,
+    pub hinge_distance: Option<Number>,
     pub handle: Required<Vec3>,
     pub mass: Required<Number>,
     pub inertia: Option<Number>,
     pub range: Required<Pair>,
+    pub range_deg: Option<Pair>,
     pub friction: Option<Number>,
     pub damping: Option<Number>,
     pub spring: Option<Number>,
@@ -161,6 +171,7 @@ pub struct ObjectFile {
     pub handle: Required<Vec3>,
     pub handle_link: Option<Text>,
     pub range: Option<Pair>,
+    pub range_deg: Option<Pair>,
     pub friction: Option<Number>,
     pub damping: Option<Number>,
     pub spring: Option<Number>,
@@ -253,6 +264,7 @@ pub struct VelocityFilterEstimator {
 #[serde(deny_unknown_fields)]
 pub struct StopFile {
     pub opening: Option<Number>,
+    pub opening_deg: Option<Number>,
     pub max_force: Option<Number>,
 }
 

@@ -115,6 +115,10 @@ pub struct Text(pub String);
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texts(pub Vec<String>);
 
+/// A table of finite numbers by name (`robot.locked_joints`), in file order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedNumbers(pub Vec<(String, f64)>);
+
 /// A free-form value (the `[sweep]` table, checked as a whole).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Raw(pub Value);
@@ -145,6 +149,14 @@ read_with! {
             .collect::<Result<Vec<_>, _>>()
             .map(Texts),
         other => Err(format!("expected an array of strings, found {}", type_name(other))),
+    },
+    NamedNumbers => |v: &Value| match v {
+        Value::Table(table) => table
+            .iter()
+            .map(|(name, x)| number(x).map(|x| (name.clone(), x)).map_err(|reason| format!("`{name}`: {reason}")))
+            .collect::<Result<Vec<_>, _>>()
+            .map(NamedNumbers),
+        other => Err(format!("expected a table of numbers by name, found {}", type_name(other))),
     },
     Raw => |v: &Value| Ok::<_, String>(Raw(v.clone())),
 }
@@ -216,6 +228,25 @@ impl Named for NullspaceMode {
         ("joint_centering", NullspaceMode::JointCentering),
         ("torque_minimization", NullspaceMode::TorqueMinimization),
         ("none", NullspaceMode::None),
+    ];
+}
+
+/// The edge of a door's panel its hinge runs along, as seen from the robot facing
+/// the handle (`mechanism.hinge_side`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HingeSide {
+    Left,
+    Right,
+    Top,
+    Bottom,
+}
+
+impl Named for HingeSide {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("left", HingeSide::Left),
+        ("right", HingeSide::Right),
+        ("top", HingeSide::Top),
+        ("bottom", HingeSide::Bottom),
     ];
 }
 

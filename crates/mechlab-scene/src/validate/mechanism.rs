@@ -8,18 +8,25 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, Vector3};
 use super::{At, or};
 use crate::defaults::*;
 use crate::schema::keys::scope;
-use crate::schema::values::{Number, Pair, Required, Text};
+use crate::schema::values::{Choice, HingeSide, Number, Pair, Required, Text, Vec3};
 use crate::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
 use crate::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
 use mechlab_input::{InputError, shown};
 use mechlab_robot::object::{Object, ObjectKey, ObjectRequest, read_object};
 use mechlab_robot::{plain_path, rotation_from_rpy};
 
+/// What a door given by `mechanism.hinge_side` is seen from: the grasp's approach
+/// (unchecked, as the file gives it) and the robot's base position.
+pub(super) struct Facing {
+    pub approach: Option<Vec3>,
+    pub robot_base: Vector3<f64>,
+}
+
 /// The `[mechanism]` table of the scene file `path`.
-pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile) -> Result<Mechanism, InputError> {
+pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile, facing: &Facing) -> Result<Mechanism, InputError> {
     let (latch, play, mut mechanism) = match f {
         MechanismFile::Prismatic(mut p) => (p.latch.take(), p.play, prismatic(s, p)?),
-        MechanismFile::Revolute(mut r) => (r.latch.take(), None, revolute(s, r)?),
+        MechanismFile::Revolute(mut r) => (r.latch.take(), None, revolute(s, r, facing)?),
         MechanismFile::Object(mut o) => (o.latch.take(), o.play, object(path, s, o)?),
     };
     let at_latch = At::new(s.file, "mechanism.latch");
@@ -92,17 +99,45 @@ fn set_forces(mechanism: &mut Mechanism, f: Forces) {
     mechanism.spring = f.spring.unwrap_or(mechanism.spring);
 }
 
-fn revolute(s: &At, r: RevoluteFile) -> Result<Mechanism, InputError> {
-    let axis = s.direction("axis", s.required("axis", r.axis)?)?;
-    let hinge = r
-        .hinge
-        .0
-        .map(|h| s.bounded("hinge", h, MAX_POSITION, " m"))
-        .transpose()?;
-    let handle = s.bounded("handle", s.required("handle", r.handle)?, MAX_POSITION, " m")?;
+fn revolute(s: &At, r: RevoluteFile, facing: &Facing) -> Result<Mechanism, InputError> {
+    let (axis, hinge, handle) = match r.hinge_side {
+        Some(Choice(side)) => {
+            for (key, given) in [("axis", r.axis.0.is_some()), ("hinge", r.hinge.0.is_some())] {
+                if given {
+                    return Err(s.error(
+                        key,
+                        "give mechanism.axis and mechanism.hinge, or mechanism.hinge_side and \
+                         mechanism.hinge_distance, not both",
+                    ));
+                }
+            }
+            let handle = s.bounded("handle", s.required("handle", r.handle)?, MAX_POSITION, " m")?;
+            let distance = s.required("hinge_distance", Required(r.hinge_distance))?;
+            let distance = s.within("hinge_distance", distance, (MIN_HANDLE_RADIUS, MAX_POSITION), " m")?;
+            let (axis, hinge) = side_hinge(s, side, distance, handle, facing)?;
+            (axis, Some(hinge), handle)
+        }
+        None => {
+            if r.hinge_distance.is_some() {
+                return Err(s.error("hinge_distance", "applies with mechanism.hinge_side only"));
+            }
+            let axis = s.direction("axis", s.required("axis", r.axis)?)?;
+            let hinge = r
+                .hinge
+                .0
+                .map(|h| s.bounded("hinge", h, MAX_POSITION, " m"))
+                .transpose()?;
+            let handle = s.bounded("handle", s.required("handle", r.handle)?, MAX_POSITION, " m")?;
+            (axis, hinge, handle)
+        }
+    };
     let mass = s.within("mass", s.required("mass", r.mass)?, MASS_RANGE, " kg")?;
     let hinge = s.required("hinge", Required(hinge))?;
-    let range = read_range(s, s.required("range", r.range)?, true)?;
+    let range = match r.range_deg {
+        Some(_) if r.range.0.is_some() => return Err(both(s, "range")),
+        Some(degrees) => degrees_range(s, degrees)?,
+        None => read_range(s, s.required("range", r.range)?, true)?,
+    };
     let mut mechanism = given(MechanismKind::Revolute { hinge }, axis, handle, mass, range);
     set_forces(&mut mechanism, forces(s, r.friction, r.damping, r.spring)?);
     let inertia = r
@@ -136,6 +171,67 @@ fn revolute(s: &At, r: RevoluteFile) -> Result<Mechanism, InputError> {
     Ok(mechanism)
 }
 
+/// The axis and a point of the hinge along the edge `side` of the panel, as seen
+/// from the robot facing the handle, `distance` from it. The panel faces minus
+/// `grasp.approach`, and opening (positive rotation) moves the handle towards the
+/// robot, along minus the approach. The view's up is world z across the approach; for
+/// an approach within [`MAX_HINGE_VIEW_TILT_DEG`] of vertical it is the horizontal
+/// direction from the robot's base to the handle (world x when that is vertical too).
+fn side_hinge(
+    s: &At,
+    side: HingeSide,
+    distance: f64,
+    handle: Vector3<f64>,
+    facing: &Facing,
+) -> Result<(Unit<Vector3<f64>>, Vector3<f64>), InputError> {
+    let grasp = At::new(s.file, "grasp");
+    let approach = facing.approach.ok_or_else(|| {
+        grasp.error(
+            "approach",
+            "required with mechanism.hinge_side: the panel faces minus it",
+        )
+    })?;
+    let a = grasp.direction("approach", approach)?.into_inner();
+    let across = |v: Vector3<f64>| v - a * a.dot(&v);
+    let min_norm = MAX_HINGE_VIEW_TILT_DEG.to_radians().sin();
+    let mut outward = handle - facing.robot_base;
+    outward.z = 0.0;
+    let up = [Vector3::z(), outward.normalize(), Vector3::x()]
+        .into_iter()
+        .map(across)
+        .find(|v| v.norm() >= min_norm)
+        .expect("world z or x lies across any direction");
+    let up = up.normalize();
+    let right = a.cross(&up);
+    let (axis, hinge) = match side {
+        HingeSide::Left => (-up, handle - right * distance),
+        HingeSide::Right => (up, handle + right * distance),
+        HingeSide::Top => (-right, handle + up * distance),
+        HingeSide::Bottom => (right, handle - up * distance),
+    };
+    Ok((Unit::new_normalize(axis), hinge))
+}
+
+/// A key given both in radians and in degrees, refused on the degree key.
+fn both(s: &At, key: &str) -> InputError {
+    s.error(
+        &format!("{key}_deg"),
+        format!("give mechanism.{key} [rad] or mechanism.{key}_deg [deg], not both"),
+    )
+}
+
+/// `mechanism.range_deg`: the travel from closed in degrees, as radians.
+fn degrees_range(s: &At, Pair(degrees): Pair) -> Result<[f64; 2], InputError> {
+    let radians = Pair(degrees.map(f64::to_radians));
+    read_range(s, radians, true).map_err(|e| {
+        InputError::new(
+            Path::new(&e.file),
+            format!("{}_deg", e.key),
+            format!("{} (in rad)", e.reason),
+        )
+    })
+}
+
 /// A mechanism from an object URDF (`mechanism.urdf`).
 fn object(path: &Path, s: &At, o: ObjectFile) -> Result<Mechanism, InputError> {
     let Text(file) = s.required("urdf", o.urdf)?;
@@ -165,9 +261,12 @@ fn object(path: &Path, s: &At, o: ObjectFile) -> Result<Mechanism, InputError> {
         s.error(key, p.reason)
     })?;
     let revolute = object.hinge.is_some();
-    let range = match o.range {
-        Some(range) => read_range(s, range, revolute)?,
-        None => limits_range(s, &object, revolute)?,
+    let range = match (o.range, o.range_deg) {
+        (_, Some(_)) if !revolute => return Err(s.error("range_deg", scope("mechanism", "revolute"))),
+        (Some(_), Some(_)) => return Err(both(s, "range")),
+        (None, Some(degrees)) => degrees_range(s, degrees)?,
+        (Some(range), None) => read_range(s, range, revolute)?,
+        (None, None) => limits_range(s, &object, revolute)?,
     };
     let mut mechanism = Mechanism {
         kind: object

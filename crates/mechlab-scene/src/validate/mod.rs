@@ -10,11 +10,12 @@ use nalgebra::{Unit, Vector3};
 use toml::Value;
 
 use super::defaults::*;
-use super::schema::values::{Number, PerJoint, Required, Text, Vec3, Whole};
-use super::schema::{ControllerFile, EstimatorFile, RobotFile, SceneFile, SensingFile, SimFile, StopFile};
+use super::schema::values::{NamedNumbers, Number, PerJoint, Required, Text, Texts, Vec3, Whole};
+use super::schema::{ControllerFile, EstimatorFile, GraspFile, RobotFile, SceneFile, SensingFile, SimFile, StopFile};
 use super::sweep::{check_sweep_entry, repeated_sweep_key};
 use super::{
-    ControllerSettings, Grasp, Mechanism, RobotSettings, Scene, SensingSettings, SimSettings, StopSettings, UrdfSource,
+    ControllerSettings, Grasp, Mechanism, MechanismKind, RobotSettings, Scene, SensingSettings, SimSettings,
+    StopSettings, UrdfSource,
 };
 use mechlab_control::estimator::EstimatorKind;
 use mechlab_input::{InputError, shown};
@@ -134,7 +135,14 @@ pub(super) fn scene(path: &Path, file: SceneFile) -> Result<Scene, InputError> {
     }
     let sim = sim(&At::new(path, "sim"), file.sim)?;
     let robot = robot(path, &At::new(path, "robot"), file.robot)?;
-    let mechanism = mechanism::mechanism(path, &At::new(path, "mechanism"), file.mechanism)?;
+    let facing = mechanism::Facing {
+        approach: match &file.grasp {
+            GraspFile::Rigid(r) => r.approach,
+            GraspFile::Compliant(c) => c.approach,
+        },
+        robot_base: robot.base_position,
+    };
+    let mechanism = mechanism::mechanism(path, &At::new(path, "mechanism"), file.mechanism, &facing)?;
     let grasp = mechanism::grasp(&At::new(path, "grasp"), file.grasp, &mechanism)?;
     let controller = controller(&At::new(path, "controller"), file.controller, &grasp)?;
     let stop = stop(&At::new(path, "stop"), file.stop, &mechanism)?;
@@ -233,8 +241,57 @@ fn robot(path: &Path, s: &At, f: RobotFile) -> Result<RobotSettings, InputError>
         ));
     }
     let tcp_link = f.tcp_link.map_or_else(|| DEFAULT_TCP_LINK.to_string(), |t| t.0);
-    let package_path: Vec<PathBuf> = f
-        .package_path
+    let base_link = f.base_link.map(|t| t.0);
+    if base_link.as_ref().is_some_and(|b| b.trim().is_empty()) {
+        return Err(s.error("base_link", "must name a link"));
+    }
+    let locked_joints = locked_joints(s, f.locked_joints)?;
+    let tcp_offset = or(f.tcp_offset, Vector3::from(DEFAULT_TCP_OFFSET), |v| {
+        s.bounded("tcp_offset", v, MAX_POSITION, " m")
+    })?;
+    let tcp_rpy = or(f.tcp_rpy, Vector3::from(DEFAULT_TCP_RPY), |v| {
+        s.bounded("tcp_rpy", v, MAX_ANGLE, " rad")
+    })?;
+    let package_path = package_path(s, scene_dir, f.package_path)?;
+    Ok(RobotSettings {
+        urdf,
+        base_position,
+        base_rpy: [rpy.x, rpy.y, rpy.z],
+        initial_q,
+        stiffness,
+        damping_ratio,
+        tcp_link,
+        base_link,
+        locked_joints,
+        tcp_offset,
+        tcp_rpy: [tcp_rpy.x, tcp_rpy.y, tcp_rpy.z],
+        package_path,
+        armature,
+        joint_friction,
+    })
+}
+
+/// `robot.locked_joints`: every value within [`MAX_POSITION`] (rad or m; the URDF's
+/// limits are checked with the robot).
+fn locked_joints(s: &At, table: Option<NamedNumbers>) -> Result<Vec<(String, f64)>, InputError> {
+    let values = table.map(|t| t.0).unwrap_or_default();
+    match values.iter().find(|(_, x)| x.abs() > MAX_POSITION) {
+        Some((name, x)) => Err(s.error(
+            "locked_joints",
+            format!(
+                "`{name}` = {} is outside [{}, {}] (rad or m)",
+                shown(*x),
+                shown(-MAX_POSITION),
+                shown(MAX_POSITION)
+            ),
+        )),
+        None => Ok(values),
+    }
+}
+
+/// `robot.package_path`: folders relative to the scene's, each of which must exist.
+fn package_path(s: &At, scene_dir: &Path, folders: Option<Texts>) -> Result<Vec<PathBuf>, InputError> {
+    let package_path: Vec<PathBuf> = folders
         .map(|p| p.0)
         .unwrap_or_default()
         .iter()
@@ -246,18 +303,7 @@ fn robot(path: &Path, s: &At, f: RobotFile) -> Result<RobotSettings, InputError>
             format!("element {i}: {} is not a folder", folder.display()),
         ));
     }
-    Ok(RobotSettings {
-        urdf,
-        base_position,
-        base_rpy: [rpy.x, rpy.y, rpy.z],
-        initial_q,
-        stiffness,
-        damping_ratio,
-        tcp_link,
-        package_path,
-        armature,
-        joint_friction,
-    })
+    Ok(package_path)
 }
 
 /// A per-joint key (one number for every joint, or one per joint; the count is checked
@@ -338,7 +384,32 @@ fn estimator(
 
 fn stop(s: &At, f: StopFile, mechanism: &Mechanism) -> Result<StopSettings, InputError> {
     let end = mechanism.range[1];
-    let opening = f.opening.map_or(end, |x| x.0);
+    let degrees = match f.opening_deg {
+        Some(_) if mechanism.kind == MechanismKind::Prismatic => {
+            return Err(s.error("opening_deg", "applies to revolute mechanisms only"));
+        }
+        Some(_) if f.opening.is_some() => {
+            return Err(s.error(
+                "opening_deg",
+                "give stop.opening [rad] or stop.opening_deg [deg], not both",
+            ));
+        }
+        Some(Number(x)) => {
+            let (lower, upper) = (MIN_TRAVEL.to_degrees(), end.to_degrees());
+            if !(lower..=upper).contains(&x) {
+                return Err(s.error(
+                    "opening_deg",
+                    format!(
+                        "{} is outside [{lower:.3}, {upper:.3}] deg (the least travel to the range end)",
+                        shown(x)
+                    ),
+                ));
+            }
+            Some(x.to_radians().min(end))
+        }
+        None => None,
+    };
+    let opening = degrees.unwrap_or_else(|| f.opening.map_or(end, |x| x.0));
     if !(MIN_TRAVEL..=end).contains(&opening) {
         return Err(s.out_of_range(
             "opening",

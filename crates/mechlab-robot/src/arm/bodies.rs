@@ -1,0 +1,64 @@
+//! The arm's rigid bodies: the lumped mass properties and the shapes of every link
+//! placed in them.
+
+use super::chain::Placement;
+use crate::inertia::{combine, link_inertial, regularised};
+use crate::problems::Problems;
+use crate::shapes::{Element, ElementKind, MeshSource, shapes, visual_shapes};
+use crate::tree::pose;
+use mechlab_kinematics::{Inertial, Link};
+
+/// The rigid bodies named `names` (base first): every placed link's mass and shapes,
+/// in its body's frame, and the warnings of the moving bodies whose lumped inertia
+/// had to be regularised (see [`regularised`]); problems go to `problems`.
+pub(super) fn bodies(
+    urdf: &urdf_rs::Robot,
+    placement: &Placement,
+    names: &[&str],
+    meshes: Option<&MeshSource>,
+    problems: &mut Problems,
+) -> (Vec<Link>, Vec<String>) {
+    let mut bodies: Vec<Link> = names
+        .iter()
+        .map(|name| Link {
+            name: name.to_string(),
+            inertial: Inertial::massless(),
+            visuals: Vec::new(),
+            collisions: Vec::new(),
+        })
+        .collect();
+    for link in &urdf.links {
+        let Some(&b) = placement.body_of.get(link.name.as_str()) else {
+            continue;
+        };
+        let frame = placement.frame_of[link.name.as_str()];
+        let body = &mut bodies[b];
+        body.inertial = combine(&body.inertial, &link_inertial(link, &frame));
+        for visual in &link.visual {
+            let shown = problems.note(visual_shapes(urdf, &link.name, visual, &frame, meshes));
+            body.visuals.extend(shown.into_iter().flatten());
+        }
+        for collision in &link.collision {
+            let element = Element {
+                link: &link.name,
+                kind: ElementKind::Collision,
+            };
+            let placed = frame * pose(&collision.origin);
+            let built = problems.note(shapes(element, &collision.geometry, placed, None, meshes));
+            body.collisions.extend(built.into_iter().flatten());
+        }
+    }
+    let mut warnings = Vec::new();
+    for body in &mut bodies[1..] {
+        if body.inertial.mass <= 0.0 {
+            problems.push(format!(
+                "link '{}' moves but has no mass; give it an <inertial>",
+                body.name
+            ));
+        } else if let Some((inertial, warning)) = regularised(&body.name, &body.inertial) {
+            body.inertial = inertial;
+            warnings.push(warning);
+        }
+    }
+    (bodies, warnings)
+}
