@@ -28,14 +28,11 @@ fn moments_text(eig: &Vector3<f64>) -> String {
     format!("(principal moments {:.3e}, {:.3e}, {:.3e})", eig[0], eig[1], eig[2])
 }
 
-/// Why a link's inertia cannot be that of any body: a negative principal moment, or
-/// moments that break the triangle inequality (a + b >= c). A zero or point inertia
-/// is possible; a link with mass 0 has no inertia to check.
-pub fn physical_problem(link: &urdf_rs::Link) -> Option<String> {
-    if link.inertial.mass.value <= 0.0 {
-        return None;
-    }
-    let eig = local_tensor(link).symmetric_eigenvalues();
+/// Why an inertia tensor cannot be that of any body: a negative principal moment, or
+/// moments that break the triangle inequality (a + b >= c), within a tolerance
+/// relative to its size. A zero or point inertia is possible.
+pub fn impossible_moments(tensor: &Matrix3<f64>) -> Option<String> {
+    let eig = tensor.symmetric_eigenvalues();
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     let tol = 1e-12 * (a.abs() + b.abs() + c.abs()).max(1e-12);
     let reason = if eig.min() < -tol {
@@ -45,11 +42,16 @@ pub fn physical_problem(link: &urdf_rs::Link) -> Option<String> {
     } else {
         return None;
     };
-    Some(format!(
-        "link '{}' <inertial>: {reason} {}",
-        link.name,
-        moments_text(&eig)
-    ))
+    Some(format!("{reason} {}", moments_text(&eig)))
+}
+
+/// [`impossible_moments`] of a link's own `<inertial>`; a link with mass 0 has no
+/// inertia to check.
+pub fn physical_problem(link: &urdf_rs::Link) -> Option<String> {
+    if link.inertial.mass.value <= 0.0 {
+        return None;
+    }
+    impossible_moments(&local_tensor(link)).map(|reason| format!("link '{}' <inertial>: {reason}", link.name))
 }
 
 /// Why the engine cannot use a link's inertia as a body of its own (an articulated
@@ -146,6 +148,7 @@ mod tests {
     #[test]
     fn point_inertias_are_physical_broken_ones_are_not() {
         assert_eq!(physical_problem(&link(1e-4, [0.0; 3])), None);
+        assert_eq!(physical_problem(&link(0.0, [1.0, 0.0, 0.0])), None);
         assert_eq!(physical_problem(&link(1.0, [0.0, 1.0, 1.0])), None);
         let negative = physical_problem(&link(1.0, [1.0, 1.0, -0.1])).unwrap();
         assert!(

@@ -1,6 +1,5 @@
 //! The numbers of a URDF (robot or object) within the ranges the scene keys have.
 
-use crate::inertia::physical_problem;
 use crate::problems::Problems;
 use mechlab_input::bounds::{MASS_RANGE, MAX_INERTIA, MAX_MAGNITUDE, MAX_POSITION};
 use mechlab_input::shown;
@@ -38,43 +37,53 @@ fn origin_problem(origin: &urdf_rs::Pose) -> Option<String> {
 /// origins, `<limit>`, `<dynamics>` and `<mimic>` (shape sizes: see [`crate::shapes::shapes`]).
 /// Every problem is reported, each naming its element.
 pub fn check_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
-    checked(urdf, |_| None)
+    checked(urdf, Lumped::No)
 }
 
-/// [`check_values`] for a robot, and every link's inertia physical (see
-/// [`physical_problem`]): each link's own may be zero or a point, as it is lumped
-/// into the body it is fixed to.
+/// [`check_values`] for a robot, whose links are lumped into the bodies they are
+/// fixed to: a link's own mass may lie below [`MASS_RANGE`] (the body's is checked
+/// with the arm, as is its inertia).
 pub fn check_robot_values(urdf: &urdf_rs::Robot) -> Result<(), String> {
-    checked(urdf, physical_problem)
+    checked(urdf, Lumped::Yes)
 }
 
-/// Every value problem, and where a link's numbers are in range, `link_check`'s.
-fn checked(urdf: &urdf_rs::Robot, link_check: impl Fn(&urdf_rs::Link) -> Option<String>) -> Result<(), String> {
+/// Whether a URDF's links are lumped into bodies before the engine sees them.
+#[derive(Clone, Copy, PartialEq)]
+enum Lumped {
+    Yes,
+    No,
+}
+
+/// Every value problem of the URDF.
+fn checked(urdf: &urdf_rs::Robot, lumped: Lumped) -> Result<(), String> {
     let mut problems = Problems::default();
     for link in &urdf.links {
-        let values = link_value_problems(link);
-        if values.is_empty() {
-            problems.extend(link_check(link));
-        }
-        problems.extend(values);
+        problems.extend(link_value_problems(link, lumped));
     }
     problems.extend(urdf.joints.iter().filter_map(joint_value_problem));
     problems.into_result()
 }
 
-/// The problems of a link's numbers: its mass, its inertia (or its `<inertial>`
-/// origin), and the origins of its shapes.
-fn link_value_problems(link: &urdf_rs::Link) -> Vec<String> {
+/// The problems of a link's numbers: its mass (of a `lumped` link, from 0), its
+/// inertia (or its `<inertial>` origin), and the origins of its shapes.
+fn link_value_problems(link: &urdf_rs::Link, lumped: Lumped) -> Vec<String> {
     let mut problems = Vec::new();
     let i = &link.inertial;
     let m = i.mass.value;
-    if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
-        problems.push(format!(
-            "link '{}' <inertial> <mass value=\"{}\">: outside [{}, {}] kg (or 0 for a link without mass)",
-            link.name,
-            shown(m),
+    let mass_problem = match lumped {
+        Lumped::No if m != 0.0 && !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) => Some(format!(
+            "outside [{}, {}] kg (or 0 for a link without mass)",
             shown(MASS_RANGE.0),
             shown(MASS_RANGE.1)
+        )),
+        Lumped::Yes if !(0.0..=MASS_RANGE.1).contains(&m) => Some(format!("outside [0, {}] kg", shown(MASS_RANGE.1))),
+        _ => None,
+    };
+    if let Some(reason) = mass_problem {
+        problems.push(format!(
+            "link '{}' <inertial> <mass value=\"{}\">: {reason}",
+            link.name,
+            shown(m)
         ));
     }
     let t = &i.inertia;

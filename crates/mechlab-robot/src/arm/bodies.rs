@@ -2,15 +2,18 @@
 //! placed in them.
 
 use super::chain::Placement;
-use crate::inertia::{combine, link_inertial, regularised};
+use crate::inertia::{combine, impossible_moments, link_inertial, regularised};
 use crate::problems::Problems;
 use crate::shapes::{Element, ElementKind, MeshSource, shapes, visual_shapes};
 use crate::tree::pose;
+use mechlab_input::bounds::MASS_RANGE;
+use mechlab_input::shown;
 use mechlab_kinematics::{Inertial, Link};
 
 /// The rigid bodies named `names` (base first): every placed link's mass and shapes,
 /// in its body's frame, and the warnings of the moving bodies whose lumped inertia
-/// had to be regularised (see [`regularised`]); problems go to `problems`.
+/// had to be regularised (see [`regularised`]). A body's lumped inertia must be
+/// physical, a moving body's mass at least the engine's least; problems go to `problems`.
 pub(super) fn bodies(
     urdf: &urdf_rs::Robot,
     placement: &Placement,
@@ -27,6 +30,8 @@ pub(super) fn bodies(
             collisions: Vec::new(),
         })
         .collect();
+    // The links with mass in each body, for messages.
+    let mut massive: Vec<Vec<&str>> = vec![Vec::new(); bodies.len()];
     for link in &urdf.links {
         let Some(&b) = placement.body_of.get(link.name.as_str()) else {
             continue;
@@ -34,6 +39,9 @@ pub(super) fn bodies(
         let frame = placement.frame_of[link.name.as_str()];
         let body = &mut bodies[b];
         body.inertial = combine(&body.inertial, &link_inertial(link, &frame));
+        if link.inertial.mass.value > 0.0 {
+            massive[b].push(&link.name);
+        }
         for visual in &link.visual {
             let shown = problems.note(visual_shapes(urdf, &link.name, visual, &frame, meshes));
             body.visuals.extend(shown.into_iter().flatten());
@@ -48,6 +56,14 @@ pub(super) fn bodies(
             body.collisions.extend(built.into_iter().flatten());
         }
     }
+    for (body, links) in bodies.iter().zip(&massive) {
+        if let Some(reason) = impossible_moments(&body.inertial.inertia).filter(|_| body.inertial.mass > 0.0) {
+            problems.push(match links.as_slice() {
+                [one] => format!("link '{one}' <inertial>: {reason}"),
+                many => format!("links '{}' lumped into one body: {reason}", many.join("', '")),
+            });
+        }
+    }
     let mut warnings = Vec::new();
     for body in &mut bodies[1..] {
         if body.inertial.mass <= 0.0 {
@@ -55,7 +71,16 @@ pub(super) fn bodies(
                 "link '{}' moves but has no mass; give it an <inertial>",
                 body.name
             ));
-        } else if let Some((inertial, warning)) = regularised(&body.name, &body.inertial) {
+        } else if body.inertial.mass < MASS_RANGE.0 {
+            problems.push(format!(
+                "link '{}' moves with {} kg (with the links fixed to it), less than the {} kg the engine resolves",
+                body.name,
+                shown(body.inertial.mass),
+                shown(MASS_RANGE.0)
+            ));
+        } else if let Some((inertial, warning)) = regularised(&body.name, &body.inertial)
+            && impossible_moments(&body.inertial.inertia).is_none()
+        {
             body.inertial = inertial;
             warnings.push(warning);
         }
