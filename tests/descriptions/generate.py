@@ -148,6 +148,99 @@ def finger(name, lower, upper, axis, mimic=""):
 """
 
 
+def inertia_xml(ixx, iyy, izz):
+    return f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/>'
+
+
+def lwr_inertia(i):
+    """The <inertia> of the LWR's link i (1..7) as arm() writes it."""
+    _, _, ixx, izz, *_rest = LINKS[i - 1]
+    return inertia_xml(ixx, ixx, izz)
+
+
+def fixed_link(name, parent, xyz, inner=""):
+    """A link holding `inner` (its <inertial>, shapes), fixed to `parent` at `xyz`."""
+    return (
+        f'  <link name="{name}">\n{inner}  </link>\n'
+        f'  <joint name="{name}_joint" type="fixed">\n    <parent link="{parent}"/>\n    <child link="{name}"/>\n'
+        f'    <origin xyz="{xyz}" rpy="0 0 0"/>\n  </joint>\n'
+    )
+
+
+def point_mass(mass):
+    """The <inertial> of a point mass [kg] at the link's origin: no inertia of its own."""
+    return f'    <inertial>\n      <mass value="{mass}"/>\n      {inertia_xml(0, 0, 0)}\n    </inertial>\n'
+
+
+def lwr_chain(prefix, parent, origin):
+    """The LWR's base, seven links and joints with names prefixed, its base fixed to
+    `parent` at `origin` (xyz), and its tool link PREFIXtcp 0.12 m beyond link 7."""
+    out = [fixed_link(f"{prefix}base", parent, origin, link_shapes(0, False))]
+    chain_parent = f"{prefix}base"
+    for i, ((jname, z, axis, limit, velocity, effort), link) in enumerate(zip(JOINTS, LINKS), start=1):
+        com, mass, ixx, izz, *_rest = link
+        child = f"{prefix}link_{i}"
+        out.append(
+            f'  <link name="{child}">\n    <inertial>\n      <origin xyz="{com}" rpy="0 0 0"/>\n'
+            f'      <mass value="{mass}"/>\n      {inertia_xml(ixx, ixx, izz)}\n    </inertial>\n'
+            f"{link_shapes(i, False)}  </link>\n"
+        )
+        out.append(
+            f'  <joint name="{prefix}{jname[4:]}" type="revolute">\n    <parent link="{chain_parent}"/>\n'
+            f'    <child link="{child}"/>\n    <origin xyz="0 0 {z}" rpy="0 0 0"/>\n    <axis xyz="{axis}"/>\n'
+            f'    <limit lower="{-limit:.6f}" upper="{limit:.6f}" velocity="{velocity}" effort="{effort}"/>\n  </joint>\n'
+        )
+        chain_parent = child
+    out.append(fixed_link(f"{prefix}tcp", chain_parent, "0 0 0.12"))
+    return "".join(out)
+
+
+def torso_arms():
+    """A pedestal with a prismatic torso (0 to 0.4 m up), a head on a revolute joint,
+    and two LWR arms: `left_` at the torso's origin, `right_` 0.6 m to its right."""
+    box = '<box size="0.3 0.4 0.2"/>'
+    return f"""<?xml version="1.0"?>
+<!-- Written by tests/descriptions/generate.py: torso_arms. -->
+<robot name="torso_arms">
+  <material name="orange"><color rgba="1.0 0.45 0.0 1"/></material>
+  <material name="grey"><color rgba="0.45 0.45 0.5 1"/></material>
+  <link name="pedestal">
+    <inertial>
+      <mass value="30"/>
+      {inertia_xml(1, 1, 1)}
+    </inertial>
+{shapes(-0.1, box, box, "grey")}  </link>
+  <link name="torso">
+    <inertial>
+      <origin xyz="0 -0.3 -0.1" rpy="0 0 0"/>
+      <mass value="10"/>
+      {inertia_xml(0.2, 0.1, 0.2)}
+    </inertial>
+  </link>
+  <joint name="torso_lift" type="prismatic">
+    <parent link="pedestal"/>
+    <child link="torso"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="0" upper="0.4" velocity="0.1" effort="1000"/>
+  </joint>
+  <link name="head">
+    <inertial>
+      <mass value="2"/>
+      {inertia_xml(0.01, 0.01, 0.01)}
+    </inertial>
+  </link>
+  <joint name="head_pan" type="revolute">
+    <parent link="torso"/>
+    <child link="head"/>
+    <origin xyz="0 -0.3 0.4" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" velocity="1" effort="10"/>
+  </joint>
+{lwr_chain("left_", "torso", "0 0 0")}{lwr_chain("right_", "torso", "0 -0.6 0")}</robot>
+"""
+
+
 def binary_stl(triangles):
     data = bytearray(b"mechlab test mesh".ljust(80, b" "))
     data += struct.pack("<I", len(triangles))
@@ -281,6 +374,12 @@ def main():
     write(urdf / "finger_arm.urdf", arm("finger_arm", extra=fingers))
     six = ["revolute", "revolute", "fixed", "revolute", "revolute", "revolute", "revolute"]
     write(urdf / "six_joint_arm.urdf", arm("six_joint_arm", six))
+    # A 0.2 kg point mass and a massless frame fixed to link 7; link 6 a point mass itself.
+    extra = fixed_link("tool_mass", "lwr_link_7", "0 0.05 0.1", point_mass(0.2))
+    extra += fixed_link("camera_frame", "lwr_link_7", "0.1 0 0")
+    lumped = arm("lumped_arm", extra=extra).replace(lwr_inertia(6), inertia_xml(0, 0, 0))
+    write(urdf / "lumped_arm.urdf", lumped)
+    write(urdf / "torso_arms.urdf", torso_arms())
 
     # Invalid descriptions (tests/invalid).
     write(INVALID / "five_joints.urdf", arm("five_joints", ["revolute"] * 5 + ["fixed"] * 2))
@@ -303,6 +402,10 @@ def main():
         INVALID / "eight_joints.urdf",
         arm("eight_joints", extra=extra_link, tcp_parent="lwr_link_8", extra_joints=[eighth]),
     )
+    broken = arm("five_inertias")
+    for i in range(1, 6):
+        broken = broken.replace(lwr_inertia(i), inertia_xml(0.001, 0.001, 0.01), 1)
+    write(INVALID / "five_inertias.urdf", broken)
     write(INVALID / "no_effort.urdf", arm("no_effort", ["revolute"] * 4 + ["no_effort"] + ["revolute"] * 2))
     stuck = finger("finger_left", 0.01, 0.04, "0 1 0")
     write(INVALID / "branch_unlockable.urdf", arm("branch_unlockable", extra=stuck))

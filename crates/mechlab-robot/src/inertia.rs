@@ -105,9 +105,10 @@ pub fn combine(a: &Inertial, b: &Inertial) -> Inertial {
 }
 
 /// A moving body's inertial with its principal moments raised as
-/// [`REGULARISATION_RADIUS`] states, and why, if its least moment lies below
-/// [`MIN_INERTIA`]; `None` when the engine can use it as it is.
-pub fn regularised(body: &str, inertial: &Inertial) -> Option<(Inertial, String)> {
+/// [`REGULARISATION_RADIUS`] states, and a warning naming the body (`what`, e.g.
+/// "link 'wrist'"), if its least moment lies below [`MIN_INERTIA`]; `None` when the
+/// engine can use it as it is.
+pub fn regularised(what: &str, inertial: &Inertial) -> Option<(Inertial, String)> {
     let eigen = inertial.inertia.symmetric_eigen();
     if inertial.mass <= 0.0 || eigen.eigenvalues.min() >= MIN_INERTIA {
         return None;
@@ -117,8 +118,8 @@ pub fn regularised(body: &str, inertial: &Inertial) -> Option<(Inertial, String)
     let v = eigen.eigenvectors;
     let tensor = v * Matrix3::from_diagonal(&raised) * v.transpose();
     let warning = format!(
-        "link '{body}' (with the links fixed to it) has a lumped inertia the engine cannot invert {}; \
-         each principal moment below m (1 cm)^2 = {} kg m^2 is raised to it",
+        "{what} has an inertia the engine cannot invert {}; each principal moment below m (1 cm)^2 = {} kg m^2 \
+         is raised to it",
         moments_text(&eigen.eigenvalues),
         shown(floor)
     );
@@ -171,7 +172,7 @@ mod tests {
             com: Vector3::zeros(),
             inertia: Matrix3::from_diagonal(&Vector3::new(0.0, 1e-3, 1e-3)),
         };
-        let (raised, warning) = regularised("hand", &point).unwrap();
+        let (raised, warning) = regularised("link 'hand'", &point).unwrap();
         let expected = Matrix3::from_diagonal(&Vector3::new(2e-4, 1e-3, 1e-3));
         assert!((raised.inertia - expected).amax() < 1e-15, "{}", raised.inertia);
         assert!(warning.starts_with("link 'hand' "), "{warning}");
@@ -180,6 +181,6 @@ mod tests {
             inertia: Matrix3::identity() * 1e-6,
             ..point
         };
-        assert!(regularised("hand", &good).is_none());
+        assert!(regularised("link 'hand'", &good).is_none());
     }
 }

@@ -12,8 +12,8 @@ use crate::reach::{PathOptions, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
-    AnyRobot, ArmRequest, JointVector, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget, UrdfKey,
-    UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
+    AnyRobot, ArmRequest, JointVector, LoadedArm, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget,
+    UrdfKey, UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
 };
 
 mod model;
@@ -63,44 +63,8 @@ macro_rules! with_setup {
 impl AnySetup {
     /// Loads the scene's robot, checks the per-joint keys against it and solves the start pose.
     pub fn new(scene: Scene) -> Result<AnySetup, InputError> {
-        let settings = &scene.robot;
-        let tool = (settings.tcp_offset != Vector3::zeros() || settings.tcp_rpy != [0.0; 3]).then(|| {
-            Isometry3::from_parts(
-                Translation3::from(settings.tcp_offset),
-                rotation_from_rpy(settings.tcp_rpy),
-            )
-        });
-        let request = ArmRequest {
-            tcp_link: &settings.tcp_link,
-            base_link: settings.base_link.as_deref(),
-            locked_joints: &settings.locked_joints,
-            tool,
-            base: Isometry3::from_parts(
-                Translation3::from(settings.base_position),
-                rotation_from_rpy(settings.base_rpy),
-            ),
-        };
-        let packages = PackagePath::from_environment(&settings.package_path);
-        let loaded = match &settings.urdf {
-            UrdfSource::Bundled => arm_from_urdf(BUNDLED_URDF, &request),
-            UrdfSource::File(path) => load_arm(path, &request, &packages),
-            UrdfSource::Package(uri) => {
-                let path = resolve(uri, &scene.path, &packages)
-                    .map_err(|u| InputError::new(&scene.path, "robot.urdf", format!("'{uri}': {u}")))?;
-                load_arm(&path, &request, &packages)
-            }
-        }
-        .map_err(|UrdfProblem { key, reason }| {
-            let key = match key {
-                UrdfKey::File => "robot.urdf",
-                UrdfKey::TcpLink => "robot.tcp_link",
-                UrdfKey::BaseLink => "robot.base_link",
-                UrdfKey::LockedJoints => "robot.locked_joints",
-            };
-            InputError::new(&scene.path, key, reason)
-        })?;
-        let warnings = loaded.warnings;
-        Ok(match loaded.robot {
+        let LoadedArm { robot, warnings } = scene_robot(&scene)?;
+        Ok(match robot {
             AnyRobot::Six(model) => AnySetup::Six(Setup::new(scene, model, warnings)?),
             AnyRobot::Seven(model) => AnySetup::Seven(Setup::new(scene, model, warnings)?),
         })
@@ -128,6 +92,47 @@ impl AnySetup {
     pub fn q0(&self) -> Vec<f64> {
         crate::with_setup!(self, s => s.q0.iter().copied().collect())
     }
+}
+
+/// The robot model `scene`'s `[robot]` keys describe, with the loader's warnings; a
+/// problem is an input error on the key it belongs to.
+pub fn scene_robot(scene: &Scene) -> Result<LoadedArm, InputError> {
+    let settings = &scene.robot;
+    let tool = (settings.tcp_offset != Vector3::zeros() || settings.tcp_rpy != [0.0; 3]).then(|| {
+        Isometry3::from_parts(
+            Translation3::from(settings.tcp_offset),
+            rotation_from_rpy(settings.tcp_rpy),
+        )
+    });
+    let request = ArmRequest {
+        tcp_link: &settings.tcp_link,
+        base_link: settings.base_link.as_deref(),
+        locked_joints: &settings.locked_joints,
+        tool,
+        base: Isometry3::from_parts(
+            Translation3::from(settings.base_position),
+            rotation_from_rpy(settings.base_rpy),
+        ),
+    };
+    let packages = PackagePath::from_environment(&settings.package_path);
+    match &settings.urdf {
+        UrdfSource::Bundled => arm_from_urdf(BUNDLED_URDF, &request),
+        UrdfSource::File(path) => load_arm(path, &request, &packages),
+        UrdfSource::Package(uri) => {
+            let path = resolve(uri, &scene.path, &packages)
+                .map_err(|u| InputError::new(&scene.path, "robot.urdf", format!("'{uri}': {u}")))?;
+            load_arm(&path, &request, &packages)
+        }
+    }
+    .map_err(|UrdfProblem { key, reason }| {
+        let key = match key {
+            UrdfKey::File => "robot.urdf",
+            UrdfKey::TcpLink => "robot.tcp_link",
+            UrdfKey::BaseLink => "robot.base_link",
+            UrdfKey::LockedJoints => "robot.locked_joints",
+        };
+        InputError::new(&scene.path, key, reason)
+    })
 }
 
 /// The input error of a start pose that could not be found.

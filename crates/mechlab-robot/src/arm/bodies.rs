@@ -65,7 +65,13 @@ pub(super) fn bodies(
         }
     }
     let mut warnings = Vec::new();
-    for body in &mut bodies[1..] {
+    for (body, links) in bodies.iter_mut().zip(&massive).skip(1) {
+        let others: Vec<&str> = links.iter().copied().filter(|l| *l != body.name).collect();
+        let what = if others.is_empty() {
+            format!("link '{}'", body.name)
+        } else {
+            format!("link '{}' with '{}' fixed to it", body.name, others.join("', '"))
+        };
         if body.inertial.mass <= 0.0 {
             problems.push(format!(
                 "link '{}' moves but has no mass; give it an <inertial>",
@@ -78,7 +84,7 @@ pub(super) fn bodies(
                 shown(body.inertial.mass),
                 shown(MASS_RANGE.0)
             ));
-        } else if let Some((inertial, warning)) = regularised(&body.name, &body.inertial)
+        } else if let Some((inertial, warning)) = regularised(&what, &body.inertial)
             && impossible_moments(&body.inertial.inertia).is_none()
         {
             body.inertial = inertial;
