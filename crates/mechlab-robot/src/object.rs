@@ -18,6 +18,7 @@ use crate::shapes::{MeshSource, visual_shapes};
 use crate::tree::{Tree, pose, read_urdf, type_name};
 use crate::values::check_values;
 use mechlab_input::bounds::MASS_RANGE;
+use mechlab_input::names::{closest_first, listed_closest};
 use mechlab_input::shown;
 use mechlab_kinematics::{Inertial, Shape};
 
@@ -132,7 +133,12 @@ pub fn read_object(request: &ObjectRequest) -> Result<Object, ObjectProblem> {
         key: ObjectKey::HandleLink,
         reason: format!("{file}: {reason}"),
     };
-    tree.link(handle_link).map_err(at_handle)?;
+    tree.link(handle_link).map_err(|reason| {
+        at_handle(format!(
+            "{reason}; {}",
+            listed_closest(handle_link, "links", tree.link_names())
+        ))
+    })?;
     if !moving.contains(handle_link) {
         return Err(at_handle(format!(
             "<link name=\"{handle_link}\"> does not move with <joint name=\"{}\">; the links it moves: {moving_names}",
@@ -214,14 +220,19 @@ fn opening_joint<'a>(tree: &Tree<'a>, file: &str, name: &str) -> Result<&'a urdf
         reason: format!("{file}: {reason}"),
     };
     let Some(joint) = tree.joint(name) else {
-        let names: Vec<String> = tree
-            .urdf
-            .joints
+        let closest = closest_first(name, tree.joint_names());
+        let names: Vec<String> = closest
             .iter()
+            .filter_map(|n| tree.joint(n))
             .map(|j| format!("{} ({})", j.name, type_name(&j.joint_type)))
             .collect();
+        let more = if names.len() < tree.urdf.joints.len() {
+            format!(" ({} in all)", tree.urdf.joints.len())
+        } else {
+            String::new()
+        };
         return Err(at_joint(format!(
-            "no <joint name=\"{name}\">; its joints: {}",
+            "no <joint name=\"{name}\">; its joints, closest first: {}{more}",
             names.join(", ")
         )));
     };
