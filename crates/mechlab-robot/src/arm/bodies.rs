@@ -12,8 +12,7 @@ use mechlab_kinematics::{Inertial, Link};
 
 /// The rigid bodies named `names` (base first): every placed link's mass and shapes,
 /// in its body's frame, and the warnings of the moving bodies whose lumped inertia
-/// had to be regularised (see [`regularised`]). A body's lumped inertia must be
-/// physical, a moving body's mass at least the engine's least; problems go to `problems`.
+/// had to be regularised (see [`checked`]); problems go to `problems`.
 pub(super) fn bodies(
     urdf: &urdf_rs::Robot,
     placement: &Placement,
@@ -56,40 +55,45 @@ pub(super) fn bodies(
             body.collisions.extend(built.into_iter().flatten());
         }
     }
-    for (body, links) in bodies.iter().zip(&massive) {
-        if let Some(reason) = impossible_moments(&body.inertial.inertia).filter(|_| body.inertial.mass > 0.0) {
+    let warnings = checked(&mut bodies, &massive, problems);
+    (bodies, warnings)
+}
+
+/// Every body's inertia physical, every moving body's mass at least the engine's
+/// least and its inertia one the engine can invert (else regularised, with the
+/// warnings given back); `massive` holds each body's links with mass, for messages.
+fn checked(bodies: &mut [Link], massive: &[Vec<&str>], problems: &mut Problems) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for (i, (body, links)) in bodies.iter_mut().zip(massive).enumerate() {
+        let inertial = &body.inertial;
+        if let Some(reason) = impossible_moments(&inertial.inertia).filter(|_| inertial.mass > 0.0) {
             problems.push(match links.as_slice() {
                 [one] => format!("link '{one}' <inertial>: {reason}"),
                 many => format!("links '{}' lumped into one body: {reason}", many.join("', '")),
             });
+            continue;
         }
-    }
-    let mut warnings = Vec::new();
-    for (body, links) in bodies.iter_mut().zip(&massive).skip(1) {
+        if i == 0 {
+            continue;
+        }
         let others: Vec<&str> = links.iter().copied().filter(|l| *l != body.name).collect();
         let what = if others.is_empty() {
             format!("link '{}'", body.name)
         } else {
             format!("link '{}' with '{}' fixed to it", body.name, others.join("', '"))
         };
-        if body.inertial.mass <= 0.0 {
+        if inertial.mass <= 0.0 {
+            problems.push(format!("{what} moves but has no mass; give it an <inertial>"));
+        } else if inertial.mass < MASS_RANGE.0 {
             problems.push(format!(
-                "link '{}' moves but has no mass; give it an <inertial>",
-                body.name
-            ));
-        } else if body.inertial.mass < MASS_RANGE.0 {
-            problems.push(format!(
-                "link '{}' moves with {} kg (with the links fixed to it), less than the {} kg the engine resolves",
-                body.name,
-                shown(body.inertial.mass),
+                "{what} moves with {} kg, less than the {} kg the engine resolves",
+                shown(inertial.mass),
                 shown(MASS_RANGE.0)
             ));
-        } else if let Some((inertial, warning)) = regularised(&what, &body.inertial)
-            && impossible_moments(&body.inertial.inertia).is_none()
-        {
-            body.inertial = inertial;
+        } else if let Some((regularised, warning)) = regularised(&what, inertial) {
+            body.inertial = regularised;
             warnings.push(warning);
         }
     }
-    (bodies, warnings)
+    warnings
 }
