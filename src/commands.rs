@@ -14,7 +14,8 @@ use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene, UrdfSource, strategy_name};
 use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
-use crate::trace::TraceWriter;
+use crate::run::columns::{MAX_SIGNIFICANT, Precision};
+use crate::trace::{TraceFormat, TraceWriter};
 use crate::with_setup;
 
 /// Parses `--set KEY=VALUE` arguments; a malformed one names the scene file.
@@ -132,6 +133,10 @@ pub struct RunArgs {
     pub scene: PathBuf,
     pub sets: Vec<String>,
     pub trace: Option<PathBuf>,
+    /// `--trace-every N`: a trace row every N steps (and the last), as given.
+    pub trace_every: Option<String>,
+    /// `--trace-precision DIGITS`: significant digits of the trace's numbers, as given.
+    pub trace_precision: Option<String>,
     /// `--record FILE.rrd`: a Rerun recording of the run.
     pub record: Option<PathBuf>,
     /// `--record-rate HZ`: rate of the recording's 3D state (default [`DEFAULT_RATE_HZ`]).
@@ -229,6 +234,39 @@ pub fn run_command(args: &RunArgs) -> Exit {
     }
 }
 
+/// A whole number in `range`, or why not.
+fn whole_number(text: &str, range: std::ops::RangeInclusive<u64>, what: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|n| range.contains(n))
+        .ok_or_else(|| {
+            format!(
+                "must be a whole number of {what} from {} to {}, got \"{}\"",
+                range.start(),
+                range.end(),
+                crate::error::escaped(text)
+            )
+        })
+}
+
+/// The rows and precision of the trace at `path` from `--trace-every` and `--trace-precision`.
+pub fn trace_format(path: &Path, every: Option<&str>, precision: Option<&str>) -> Result<TraceFormat, InputError> {
+    let mut format = TraceFormat::default();
+    if let Some(text) = every {
+        format.every = whole_number(text, 1..=u64::from(u32::MAX), "steps")
+            .map_err(|reason| InputError::new(path, "--trace-every", reason))?;
+    }
+    if let Some(text) = precision {
+        let digits = whole_number(text, 1..=u64::from(MAX_SIGNIFICANT), "significant digits")
+            .map_err(|reason| InputError::new(path, "--trace-precision", reason))?;
+        format.precision = Precision {
+            significant: Some(digits as u32),
+        };
+    }
+    Ok(format)
+}
+
 /// `mechlab run` of a set-up scene: the outputs, the run, the summary.
 fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &AtomicBool) -> Exit {
     // Check every output before creating any, so that a bad one leaves nothing behind.
@@ -248,8 +286,16 @@ fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &At
     }
     // Outputs are written under temporary names: one that fails leaves no file behind.
     let mut writers: Vec<Output<N>> = Vec::new();
+    let format = match &args.trace {
+        Some(path) => trace_format(path, args.trace_every.as_deref(), args.trace_precision.as_deref()),
+        None => Ok(TraceFormat::default()),
+    };
+    let format = match format {
+        Ok(format) => format,
+        Err(e) => return report_input_error(&e),
+    };
     if let Some(path) = &args.trace {
-        match TraceWriter::create(path, N) {
+        match TraceWriter::with_format(path, N, format) {
             Ok(trace) => writers.push(Output::new(trace, path, "--trace")),
             Err(e) => return report_input_error(&InputError::new(path, "--trace", format!("cannot create: {e}"))),
         }

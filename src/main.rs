@@ -38,6 +38,12 @@ enum Command {
         /// Write a CSV row per control step.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
+        /// Write a trace row every N control steps, and the last [default: 1, every step].
+        #[arg(long, value_name = "N", requires = "trace", allow_hyphen_values = true)]
+        trace_every: Option<String>,
+        /// Round the trace's numbers to DIGITS significant digits (1-17) [default: in full].
+        #[arg(long, value_name = "DIGITS", requires = "trace", allow_hyphen_values = true)]
+        trace_precision: Option<String>,
         /// Write a Rerun recording (open it with `rerun FILE.rrd`).
         #[arg(long, value_name = "FILE.rrd")]
         record: Option<PathBuf>,
@@ -157,6 +163,8 @@ fn execute(command: Command) -> Exit {
             scene,
             sets,
             trace,
+            trace_every,
+            trace_precision,
             record,
             record_rate,
             json,
@@ -164,6 +172,8 @@ fn execute(command: Command) -> Exit {
             scene,
             sets,
             trace,
+            trace_every,
+            trace_precision,
             record,
             record_rate,
             json,

@@ -127,3 +127,97 @@ pub fn row<const N: usize>(columns: &[Column], s: &StepSample<N>, row: &mut Vec<
         column.push_values(s, row);
     }
 }
+
+/// Which steps a thinned per-step output keeps: every `every`-th from the
+/// first, and the last (held back until the run ends).
+#[derive(Clone, Debug)]
+pub struct Thinning {
+    every: u64,
+    /// The newest row, if the newest step was not kept.
+    row: Vec<f64>,
+    held: bool,
+}
+
+impl Thinning {
+    /// Keeps every `every`-th step (at least 1: every step).
+    pub fn new(every: u64) -> Thinning {
+        Thinning {
+            every: every.max(1),
+            row: Vec::new(),
+            held: false,
+        }
+    }
+
+    /// Whether step `step` (0-based) is written now; if not, `row` is held as
+    /// the possible last one.
+    pub fn keep(&mut self, step: u64, row: &[f64]) -> bool {
+        self.held = !step.is_multiple_of(self.every);
+        if self.held {
+            self.row.clear();
+            self.row.extend_from_slice(row);
+        }
+        !self.held
+    }
+
+    /// The last row, if it was held back: written when the run ends.
+    pub fn last(&mut self) -> Option<Vec<f64>> {
+        std::mem::take(&mut self.held).then(|| std::mem::take(&mut self.row))
+    }
+}
+
+/// How a value is written: in full (the shortest text that reads back as the
+/// same number), or rounded to `significant` digits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Precision {
+    pub significant: Option<u32>,
+}
+
+/// The most significant digits a value can be rounded to (an f64 holds 17).
+pub const MAX_SIGNIFICANT: u32 = 17;
+
+impl Precision {
+    /// Writes `x` into `out` (cleared first).
+    pub fn write(self, x: f64, out: &mut String) {
+        use std::fmt::Write as _;
+        out.clear();
+        let shown = match self.significant {
+            Some(digits) if x.is_finite() && x != 0.0 => {
+                let rounded = format!("{:.*e}", digits.clamp(1, MAX_SIGNIFICANT) as usize - 1, x);
+                rounded.parse::<f64>().unwrap_or(x)
+            }
+            _ => x,
+        };
+        write!(out, "{shown}").expect("writing to a String");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_every_nth_step_and_the_last() {
+        let mut thinning = Thinning::new(10);
+        let kept: Vec<u64> = (0..25).filter(|&s| thinning.keep(s, &[s as f64])).collect();
+        assert_eq!(kept, [0, 10, 20]);
+        assert_eq!(thinning.last(), Some(vec![24.0]));
+        assert_eq!(thinning.last(), None);
+        let mut every = Thinning::new(1);
+        assert!((0..5).all(|s| every.keep(s, &[])) && every.last().is_none());
+    }
+
+    #[test]
+    fn precision_rounds_to_significant_digits() {
+        let mut out = String::new();
+        let shown = |digits: Option<u32>, x: f64, out: &mut String| {
+            Precision { significant: digits }.write(x, out);
+            out.clone()
+        };
+        assert_eq!(shown(None, 0.1 + 0.2, &mut out), "0.30000000000000004");
+        assert_eq!(shown(Some(6), 0.1 + 0.2, &mut out), "0.3");
+        assert_eq!(shown(Some(3), -123456.0, &mut out), "-123000");
+        assert_eq!(shown(Some(4), 0.000123456, &mut out), "0.0001235");
+        assert_eq!(shown(Some(2), 0.0, &mut out), "0");
+        assert_eq!(shown(Some(2), f64::NAN, &mut out), "NaN");
+    }
+}

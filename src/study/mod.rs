@@ -13,6 +13,7 @@ pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod series;
+pub mod stats;
 pub mod store;
 pub mod suite;
 pub mod sweep;

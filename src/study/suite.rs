@@ -158,11 +158,7 @@ fn input_name(input: &Path) -> String {
         .map_or_else(|| "scenes".to_string(), |s| s.to_string_lossy().into_owned())
 }
 
-/// The value at fraction `p` of sorted `values` (nearest rank); `None` if empty.
-pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
-    let rank = (p * sorted.len() as f64).ceil().max(1.0) as usize;
-    sorted.get(rank - 1).copied()
-}
+pub use crate::study::stats::percentile;
 
 /// Prints the summary of a suite directory: a line per class and overall, then
 /// every scene that did not open with its reason.
