@@ -125,6 +125,10 @@ enum Command {
         /// Run only shard K of N: scenes K, K + N, K + 2N, ... (0 <= K < N).
         #[arg(long, value_name = "K/N", allow_hyphen_values = true, value_parser = Shard::parse)]
         shard: Option<Shard>,
+        /// Also write DIR/series/<run>.csv (t, f_perp_est, f_perp_meas, mech_pos) every N
+        /// control steps and at the last, for the curves and failure kinds of `mechlab report`.
+        #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = positive_steps)]
+        series_every: Option<u64>,
     },
     /// Join the shard directories of one sweep or one suite into one, as if run on one machine.
     Merge {
@@ -204,12 +208,14 @@ fn execute(command: Command) -> Exit {
             out,
             sets,
             shard,
+            series_every,
         } => suite_command(&SuiteArgs {
             inputs,
             jobs: jobs.map(|n| n as usize),
             out,
             sets,
             shard,
+            series_every,
         }),
         Command::Merge { dirs, out } => merge_command(&MergeArgs { dirs, out }),
         Command::Report { dir, out, ablation } => report_command(&ReportArgs {
@@ -221,7 +227,16 @@ fn execute(command: Command) -> Exit {
 }
 
 /// The options whose values clap parses into types (by argument id).
-const TYPED_OPTIONS: [&str; 2] = ["shard", "kind"];
+const TYPED_OPTIONS: [&str; 3] = ["shard", "kind", "series_every"];
+
+/// A number of control steps, at least 1.
+fn positive_steps(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("must be a whole number of steps, at least 1, got \"{}\"", text.escape_debug()))
+}
 
 /// Prints what clap refused (or the help or version asked for). A refused value
 /// of a typed option is an input error like the command's others: it names a
@@ -233,7 +248,7 @@ fn usage_error(error: &clap::Error) -> Exit {
     };
     let reason = std::error::Error::source(error).map(ToString::to_string);
     if let (Some(flag), Some(reason)) = (refused, reason)
-        && TYPED_OPTIONS.iter().any(|id| flag == format!("--{id}"))
+        && TYPED_OPTIONS.iter().any(|id| flag == format!("--{}", id.replace('_', "-")))
     {
         return report_input_error(&InputError::new(&error_file(), flag, reason));
     }

@@ -86,13 +86,13 @@ fn merge<M: StudyManifest>(args: &MergeArgs) -> Result<StudyDir<M>, StudyError> 
     }
     let staged = StagedDir::create::<M>(&out, "--out")?;
     let cannot_write = |e: std::io::Error| StudyError::cannot_write(&out, &e);
-    if M::HAS_SERIES {
+    if first.manifest.has_series() {
         std::fs::create_dir_all(staged.path().join(SERIES)).map_err(cannot_write)?;
     }
     let mut rows = Vec::new();
     for shard in &shards {
         for (record, row) in shard.records.iter().zip(&shard.results.rows) {
-            if M::HAS_SERIES {
+            if first.manifest.has_series() {
                 copy_series(&shard.path, staged.path(), record.run)?;
             }
             rows.push((record.run, row.clone()));

@@ -76,7 +76,8 @@ pub fn run_study<S: Study>(study: &S, jobs: Option<usize>, out: Option<&Path>) -
         Err(e) => return report_input_error(&e),
     };
     let pool = thread_pool(jobs, plan.runs.len());
-    let finished = match pool.install(|| simulate::<S::Manifest>(&plan.runs, staged.path(), interrupt)) {
+    let every = manifest.series_every();
+    let finished = match pool.install(|| simulate::<S::Manifest>(&plan.runs, staged.path(), every, interrupt)) {
         Ok(finished) => finished,
         Err(e) => return StudyError::cannot_write(&out, &e).report(),
     };
@@ -193,6 +194,7 @@ impl StudyError {
 fn simulate<M: StudyManifest>(
     runs: &[PlannedRun],
     dir: &Path,
+    series_every: Option<u64>,
     interrupt: &AtomicBool,
 ) -> std::io::Result<Vec<FinishedRun>> {
     let bar = progress_bar(runs.len(), M::COMMAND);
@@ -202,7 +204,7 @@ fn simulate<M: StudyManifest>(
             if interrupt.load(Ordering::SeqCst) {
                 return Ok(None);
             }
-            let run = simulate_one::<M>(planned, dir, interrupt)?;
+            let run = simulate_one(planned, dir, series_every, interrupt)?;
             bar.inc(1);
             Ok(Some(run))
         })
@@ -211,14 +213,16 @@ fn simulate<M: StudyManifest>(
     Ok(finished.into_iter().flatten().collect())
 }
 
-/// Simulates one run; a study with series writes its series into `dir` as it goes.
-fn simulate_one<M: StudyManifest>(
+/// Simulates one run; a study with series writes its series (a row every
+/// `every` steps) into `dir` as it goes.
+fn simulate_one(
     planned: &PlannedRun,
     dir: &Path,
+    every: Option<u64>,
     interrupt: &AtomicBool,
 ) -> std::io::Result<FinishedRun> {
-    let mut series = M::HAS_SERIES
-        .then(|| SeriesWriter::create(dir, planned.run))
+    let mut series = every
+        .map(|every| SeriesWriter::create(dir, planned.run, every))
         .transpose()?;
     let mut none = NoObserver;
     let summary = with_setup!(&planned.setup, s => {
@@ -254,7 +258,7 @@ fn commit<M: StudyManifest>(staged: StagedDir, manifest: &M, finished: &[Finishe
     let results = Results::new(&manifest.leading_keys(), finished);
     results
         .write(staged.path())
-        .and_then(|()| digests(&results, staged.path(), M::HAS_SERIES))
+        .and_then(|()| digests(&results, staged.path(), manifest.has_series()))
         .and_then(|digests| manifest.with_part(manifest.shard(), digests).write(staged.path()))
         .and_then(|()| staged.commit())
 }

@@ -1,5 +1,6 @@
-//! `series/<run>.csv` of a sweep: the per-step forces and opening its plots need,
-//! written as the run goes and read back by `mechlab report`.
+//! `series/<run>.csv` of a sweep (and of a suite run with `--series-every`): the
+//! per-step forces and opening the report's plots need, written as the run goes
+//! (every step, or every N-th and the last) and read back by `mechlab report`.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -8,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
+use crate::run::columns::Thinning;
 use crate::run::{Column, Observer, StepSample, Summary, columns};
 use crate::sim::World;
 use crate::study::store::{SERIES, open_study_file};
@@ -36,16 +38,19 @@ pub struct SeriesWriter {
     started: bool,
     /// The values of the row being written.
     row: Vec<f64>,
+    thinning: Thinning,
 }
 
 impl SeriesWriter {
-    pub fn create(dir: &Path, run: usize) -> std::io::Result<SeriesWriter> {
+    /// The series of run `run`, a row every `every` steps and the last.
+    pub fn create(dir: &Path, run: usize, every: u64) -> std::io::Result<SeriesWriter> {
         let path = series_path(dir, run);
         std::fs::create_dir_all(path.parent().expect("series files live in a folder"))?;
         Ok(SeriesWriter {
             csv: csv::Writer::from_writer(BufWriter::new(File::create(path)?)),
             started: false,
             row: Vec::with_capacity(SERIES_COLUMNS.len()),
+            thinning: Thinning::new(every),
         })
     }
 }
@@ -57,11 +62,16 @@ impl<const N: usize> Observer<N> for SeriesWriter {
             self.started = true;
         }
         columns::row(&SERIES_COLUMNS, s, &mut self.row);
-        self.csv.serialize(&self.row)?;
+        if self.thinning.keep(s.step, &self.row) {
+            self.csv.serialize(&self.row)?;
+        }
         Ok(())
     }
 
     fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
+        if let Some(last) = self.thinning.last() {
+            self.csv.serialize(&last)?;
+        }
         self.csv.flush()
     }
 }

@@ -30,6 +30,8 @@ pub struct SuiteArgs {
     /// `--set KEY=VALUE`, applied to every scene.
     pub sets: Vec<String>,
     pub shard: Option<Shard>,
+    /// `--series-every N`: write `series/<run>.csv` with a row every N steps.
+    pub series_every: Option<u64>,
 }
 
 /// What an error in the options of `suite` (not in one of its scenes) names as its file.
@@ -73,6 +75,7 @@ impl Study for SuiteArgs {
             name: input_name(&self.inputs[0]),
             scenes,
             sets: self.sets.clone(),
+            series_every: self.series_every,
             mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
             shard,
             digests: Vec::new(),

@@ -41,7 +41,7 @@ impl PaperFigure {
 fn study_files<M: StudyManifest>(text: &str) -> Result<BTreeSet<PathBuf>, String> {
     let manifest: M = serde_json::from_str(text).map_err(|e| e.to_string())?;
     let mut files: BTreeSet<PathBuf> = [M::FILE, RESULTS].iter().map(PathBuf::from).collect();
-    if M::HAS_SERIES {
+    if manifest.has_series() {
         files.extend(manifest.digests().iter().map(|d| series_path(Path::new(""), d.run)));
         files.insert(PathBuf::from(REPORT));
         let figures = Estimator::ALL

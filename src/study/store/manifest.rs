@@ -18,8 +18,6 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
     const FILE: &'static str;
     /// The command that writes such directories, for messages.
     const COMMAND: &'static str;
-    /// Whether the directory holds `series/<run>.csv`.
-    const HAS_SERIES: bool;
 
     /// The runs of the whole study.
     fn total_runs(&self) -> usize;
@@ -33,6 +31,12 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
     fn leading_keys(&self) -> Vec<String>;
     /// The leading cells run `run` of the study has in `results.csv`.
     fn leading_cells(&self, run: usize) -> Vec<String>;
+    /// Every how many steps `series/<run>.csv` has a row, if the directory holds series.
+    fn series_every(&self) -> Option<u64>;
+    /// Whether the directory holds `series/<run>.csv`.
+    fn has_series(&self) -> bool {
+        self.series_every().is_some()
+    }
     /// What makes `other` part of a different study, if anything.
     fn difference(&self, other: &Self) -> Option<&'static str>;
     /// What is inconsistent inside the manifest: (key, reason).
@@ -106,7 +110,11 @@ pub struct Manifest {
 impl StudyManifest for Manifest {
     const FILE: &'static str = MANIFEST;
     const COMMAND: &'static str = "sweep";
-    const HAS_SERIES: bool = true;
+
+    /// Every step.
+    fn series_every(&self) -> Option<u64> {
+        Some(1)
+    }
 
     fn total_runs(&self) -> usize {
         self.total_runs
@@ -185,6 +193,9 @@ pub struct SuiteManifest {
     pub scenes: Vec<SuiteScene>,
     /// The `--set` overrides applied to every scene, as given.
     pub sets: Vec<String>,
+    /// `--series-every N`: the directory holds `series/<run>.csv` with a row every N steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series_every: Option<u64>,
     pub mechlab_version: String,
     /// The runs held here: this shard of the scenes.
     pub shard: Shard,
@@ -195,7 +206,10 @@ pub struct SuiteManifest {
 impl StudyManifest for SuiteManifest {
     const FILE: &'static str = SUITE_MANIFEST;
     const COMMAND: &'static str = "suite";
-    const HAS_SERIES: bool = false;
+
+    fn series_every(&self) -> Option<u64> {
+        self.series_every
+    }
 
     fn total_runs(&self) -> usize {
         self.scenes.len()
@@ -241,6 +255,8 @@ impl StudyManifest for SuiteManifest {
             Some("the scene list (file names or contents)")
         } else if self.sets != other.sets {
             Some("the --set overrides")
+        } else if self.series_every != other.series_every {
+            Some("the --series-every setting")
         } else if self.mechlab_version != other.mechlab_version {
             Some("the mechlab version")
         } else {

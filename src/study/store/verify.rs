@@ -150,7 +150,7 @@ fn check_rows<M: StudyManifest>(dir: &Path, manifest: &M, results: &Results, run
                 ),
             ));
         }
-        if M::HAS_SERIES {
+        if manifest.has_series() {
             check_series::<M>(dir, run, digest)?;
         }
     }
