@@ -176,6 +176,8 @@ mod tests {
             kappa,
             estimator: Estimator::Fixed,
             orientation_gain: None,
+            rms_f_perp_sensed: None,
+            final_speed: None,
         }
     }
 

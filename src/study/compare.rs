@@ -141,6 +141,8 @@ mod tests {
             kappa: 10.0,
             estimator: Estimator::Fixed,
             orientation_gain: None,
+            rms_f_perp_sensed: None,
+            final_speed: None,
         }
     }
 

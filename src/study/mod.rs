@@ -6,6 +6,7 @@
 
 pub mod claims;
 pub mod compare;
+pub mod failures;
 pub mod generate;
 pub mod merge;
 pub mod pipeline;

@@ -129,6 +129,23 @@ impl Product {
         repeated_sweep_key(self.axes.iter().map(|a| (a.key.as_str(), a.values.as_slice())))
     }
 
+    /// The index of run `run`'s value on each axis, in axis order.
+    pub fn digits(&self, run: usize) -> Vec<usize> {
+        let mut rest = run;
+        let mut digits: Vec<usize> = self
+            .axes
+            .iter()
+            .rev()
+            .map(|axis| {
+                let digit = rest % axis.values.len();
+                rest /= axis.values.len();
+                digit
+            })
+            .collect();
+        digits.reverse();
+        digits
+    }
+
     /// The overrides of run `run`, in column order.
     pub fn point(&self, run: usize) -> Vec<Override> {
         let mut rest = run;
@@ -261,6 +278,8 @@ mod tests {
         assert_eq!(values(1), [1, 5, 20]);
         assert_eq!(values(3), [1, 6, 10]);
         assert_eq!(values(11), [2, 6, 30]);
+        assert_eq!(product.digits(11), [1, 1, 2]);
+        assert_eq!(product.digits(3), [0, 1, 0]);
     }
 
     #[test]

@@ -1,8 +1,16 @@
-//! `mechlab report`: the study beside the paper (section IV, Fig. 5 and 6) as a
-//! markdown report and PNG figures.
+//! `mechlab report`: a report of any sweep or suite (per swept axis or per
+//! class the opened rate with its 95 % interval, times and forces; heat maps
+//! over pairs of axes; overlaid curves; failures by kind), with the paper's
+//! comparison (section IV, Fig. 5 and 6) first when the sweep is the paper's
+//! study. Markdown, PNG figures and a CSV file of every table.
 
+mod data;
+mod document;
 mod figures;
+mod generic;
+mod paper;
 mod tables;
+mod visuals;
 
 use std::path::{Path, PathBuf};
 
@@ -11,20 +19,21 @@ use crate::exit::{Exit, report_input_error, report_output_error};
 use crate::files::{same_file, write_file};
 use crate::run::Outcome;
 use crate::scene::{is_linked_sweep_key, sweep_entry_keys};
-use crate::study::compare::MATCHED_TIME_PERCENT;
 use crate::study::generate::GENERATE_MANIFEST;
 use crate::study::plan::cell;
-use crate::study::store::{MANIFEST, REPORT, SUITE_MANIFEST, SweepDir};
+use crate::study::store::{MANIFEST, REPORT, SUITE_MANIFEST, StudyManifest, SweepDir};
 use crate::study::table::markdown_text;
-use figures::{Drawn, NotDrawn, draw_figures};
-use tables::{Ablation, ablation_table, claims_table, pairs_table, paper_table};
+use data::{Source, StudyData};
+use document::Document;
+use figures::NotDrawn;
+use tables::Ablation;
 
 /// Options of `mechlab report`.
 #[derive(Clone, Debug, Default)]
 pub struct ReportArgs {
-    /// A sweep directory (merged, or one unsharded sweep).
+    /// A sweep or suite directory (merged, or one unsharded study).
     pub dir: PathBuf,
-    /// Where report.md and the figures go; default: the sweep directory.
+    /// Where report.md, the figures and the tables go; default: the study directory.
     pub out: Option<PathBuf>,
     /// `--ablation LABEL=DIR`: the same study with one modelled effect off.
     pub ablations: Vec<String>,
@@ -48,14 +57,14 @@ fn open_ablation(text: &str) -> Result<Ablation, InputError> {
     })
 }
 
-/// Opens a sweep directory; a suite's is refused saying so.
+/// Opens the sweep directory of an ablation; a suite's is refused saying so.
 fn open_sweep(dir: &Path) -> Result<SweepDir, InputError> {
     if dir.join(SUITE_MANIFEST).is_file() {
         return Err(InputError::new(
             dir,
             SUITE_MANIFEST,
-            "is a directory written by `mechlab suite`; `mechlab report` compares the strategies of a sweep: give \
-             a directory written by `mechlab sweep` (or `mechlab merge` of its shards)",
+            "is a directory written by `mechlab suite`; an ablation is the paper's sweep with one thing changed: \
+             give a directory written by `mechlab sweep` (or `mechlab merge` of its shards)",
         ));
     }
     SweepDir::open(dir)
@@ -75,7 +84,7 @@ fn check_out(out: &Path, dir: &Path) -> Result<(), InputError> {
             out,
             "--out",
             format!(
-                "holds another study ({manifest}); the report goes into the sweep directory itself or a folder of \
+                "holds another study ({manifest}); the report goes into the study directory itself or a folder of \
                  its own"
             ),
         )),
@@ -85,8 +94,8 @@ fn check_out(out: &Path, dir: &Path) -> Result<(), InputError> {
 
 /// `mechlab report`.
 pub fn report_command(args: &ReportArgs) -> Exit {
-    let dir = match open_sweep(&args.dir) {
-        Ok(dir) => dir,
+    let data = match StudyData::open(&args.dir) {
+        Ok(data) => data,
         Err(e) => return report_input_error(&e),
     };
     let mut ablations: Vec<Ablation> = Vec::new();
@@ -103,45 +112,101 @@ pub fn report_command(args: &ReportArgs) -> Exit {
             Err(e) => return report_input_error(&e),
         }
     }
-    let out = args.out.clone().unwrap_or_else(|| dir.path.clone());
-    if let Err(e) = check_out(&out, &dir.path) {
+    let out = args.out.clone().unwrap_or_else(|| args.dir.clone());
+    if let Err(e) = check_out(&out, &args.dir) {
         return report_input_error(&e);
     }
+    let doc = match build(&data, &ablations) {
+        Ok(doc) => doc,
+        Err(e) => return report_input_error(&e),
+    };
     if let Err(e) = std::fs::create_dir_all(&out) {
         return report_input_error(&InputError::new(&out, "--out", format!("cannot create: {e}")));
     }
-    let mut notes = Vec::new();
-    if !dir.manifest.shard.is_whole() {
-        notes.push(format!(
-            "this directory holds shard {} only ({} of {} runs); `mechlab merge` the shards for the whole study",
-            dir.manifest.shard,
-            dir.records.len(),
-            dir.manifest.total_runs
-        ));
-    }
-    let mut figures = Vec::new();
-    for drawn in draw_figures(&dir, &out) {
-        match drawn {
-            Ok(drawn) => figures.push(drawn),
-            Err(NotDrawn::Missing(note)) => notes.push(note),
-            Err(NotDrawn::Failed(e)) => return report_input_error(&e),
+    let markdown = doc.markdown();
+    let files = doc.files().chain([(REPORT, std::borrow::Cow::Borrowed(markdown.as_bytes()))]);
+    for (name, contents) in files {
+        if let Err(e) = write_file(&out.join(name), &contents) {
+            return report_output_error(&InputError::new(&out, name, format!("cannot write: {e}")));
         }
     }
-    let markdown = render(&dir, &ablations, &figures, &notes);
-    if let Err(e) = write_file(&out.join(REPORT), markdown.as_bytes()) {
-        return report_output_error(&InputError::new(&out, REPORT, format!("cannot write: {e}")));
-    }
-    for note in &notes {
+    for note in &doc.notes {
         eprintln!("note: {note}");
     }
     print!("{markdown}");
     Exit::Done
 }
 
-/// The report as markdown.
-fn render(dir: &SweepDir, ablations: &[Ablation], figures: &[Drawn], notes: &[String]) -> String {
-    let manifest = &dir.manifest;
-    let axes: Vec<String> = manifest
+/// The report of `data`: the paper's sections first for the paper's study, then
+/// those of any study. Reads and draws everything; writes nothing.
+fn build(data: &StudyData, ablations: &[Ablation]) -> Result<Document, InputError> {
+    let mut doc = Document::new();
+    let paper = match &data.source {
+        Source::Sweep(dir) if paper::is_paper_study(&dir.records) => Some(dir),
+        _ => None,
+    };
+    let opened = data.records.iter().filter(|r| r.outcome == Outcome::Opened).count();
+    let name = markdown_text(data.name());
+    match &data.source {
+        Source::Sweep(dir) => {
+            let what = if paper.is_some() { "hierarchical vs conflicting" } else { "sweep report" };
+            doc.text(format!("# {name}: {what}\n\n"));
+            doc.text(format!(
+                "Generated by `mechlab report` from the sweep of `{}` ({} runs, {opened} opened). Swept: {}.\n\n",
+                markdown_text(&dir.manifest.scene),
+                dir.records.len(),
+                swept_axes(dir)
+            ));
+        }
+        Source::Suite(dir) => {
+            doc.text(format!("# {name}: suite report\n\n"));
+            let sets = if dir.manifest.sets.is_empty() {
+                String::new()
+            } else {
+                format!("; --set {}", markdown_text(&dir.manifest.sets.join(", --set ")))
+            };
+            doc.text(format!(
+                "Generated by `mechlab report` from the suite `{name}` ({} scenes, {opened} opened{sets}).\n\n",
+                dir.records.len()
+            ));
+        }
+    }
+    shard_note(&mut doc, data);
+    if let Some(dir) = paper {
+        match paper::paper_sections(&mut doc, dir, ablations) {
+            Ok(()) => {}
+            Err(NotDrawn::Failed(e)) => return Err(e),
+            Err(NotDrawn::Missing(note)) => doc.note(note),
+        }
+    } else if !ablations.is_empty() {
+        doc.note("--ablation is not used: the sweep is not the paper's study (no matched pairs of both strategies)");
+    }
+    generic::key_figures_section(&mut doc, data);
+    visuals::heatmaps_section(&mut doc, data)?;
+    visuals::curves_section(&mut doc, data)?;
+    generic::failures_section(&mut doc, data);
+    Ok(doc)
+}
+
+/// A note when the directory holds one shard of the study only.
+fn shard_note(doc: &mut Document, data: &StudyData) {
+    let (shard, total) = match &data.source {
+        Source::Sweep(dir) => (dir.manifest.shard(), dir.manifest.total_runs()),
+        Source::Suite(dir) => (dir.manifest.shard(), dir.manifest.total_runs()),
+    };
+    if !shard.is_whole() {
+        doc.note(format!(
+            "this directory holds shard {shard} only ({} of {total} runs); `mechlab merge` the shards for the whole \
+             study",
+            data.records.len(),
+        ));
+    }
+}
+
+/// The swept axes and their values, for the report's first paragraph.
+fn swept_axes(dir: &SweepDir) -> String {
+    let axes: Vec<String> = dir
+        .manifest
         .product
         .axes
         .iter()
@@ -158,60 +223,9 @@ fn render(dir: &SweepDir, ablations: &[Ablation], figures: &[Drawn], notes: &[St
             format!("`{}` ({})", markdown_text(&a.key), markdown_text(&values))
         })
         .collect();
-    let opened = dir.records.iter().filter(|r| r.outcome == Outcome::Opened).count();
-    let mut md = format!(
-        "# {}: hierarchical vs conflicting\n\n",
-        markdown_text(&manifest.scene_name)
-    );
-    md += &format!(
-        "Generated by `mechlab report` from the sweep of `{}` ({} runs, {opened} opened). Swept: {}.\n\n",
-        markdown_text(&manifest.scene),
-        dir.records.len(),
-        if axes.is_empty() {
-            "nothing".to_string()
-        } else {
-            axes.join(" x ")
-        }
-    );
-    md += "## The paper's claims at matched speed\n\n";
-    md += &claims_table(&dir.records, ablations).render();
-    md += "\nEach claim is checked on the matched pairs (see below) for the estimated force (what the robot sees) and \
-         the measured one (ground truth). Verdicts: reproduced / not reproduced / – (the sweep lacks the runs). \
-         \"Verdict differs in\": the ablations (`--ablation LABEL=DIR`, the same sweep with one thing changed) in \
-         which a verdict differs from this sweep's.\n\n";
-    if !ablations.is_empty() {
-        md += "## Ablation: one thing changed at a time\n\n";
-        md += &ablation_table(&dir.records, ablations).render();
-        md += "\nEach cell: the claim's key figure for the estimated and the measured force, and whether that \
-               reproduces the claim (yes / no).\n\n";
+    if axes.is_empty() {
+        "nothing".to_string()
+    } else {
+        axes.join(" x ")
     }
-    md += "## RMS of ||f_perp|| over all steps of all runs, beside the paper\n\n";
-    md += &paper_table(&dir.records).render();
-    md += "\nmeasured: the force the grasp constraint transmits (physics engine); estimated: \
-           (J^T)^+ K (q_v - q), what the robot sees. Pooled: sqrt(sum steps * rms^2 / sum steps). \
-           Reduction: hierarchical against conflicting. Runs: conflicting + hierarchical.\n\n";
-    md += &format!(
-        "## Both strategies at matched speed\n\nMatching rule: at each estimator and K, the hierarchy's runs and the \
-         conflicting strategy's pair up in order of κ; a pair is matched when the times to open differ by at most \
-         {MATCHED_TIME_PERCENT} %. Per speed: RMS x time to open / travel.\n\n"
-    );
-    let (pairs, verdicts) = pairs_table(&dir.records);
-    md += &pairs.render();
-    md += "\n";
-    for verdict in verdicts {
-        md += &format!("{verdict}\n");
-    }
-    if !figures.is_empty() {
-        md += "\n## Figures\n\n";
-        for figure in figures {
-            md += &format!("![{}]({})\n\n", figure.caption, figure.file);
-        }
-    }
-    if !notes.is_empty() {
-        md += "\n## Notes\n\n";
-        for note in notes {
-            md += &format!("- {note}\n");
-        }
-    }
-    md
 }

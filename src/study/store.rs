@@ -11,8 +11,10 @@ mod verify;
 use std::fs::File;
 use std::path::Path;
 
-pub use listing::{PaperFigure, REPORT};
-pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene};
+pub use listing::{
+    FAILURE_TABLES, OVERALL_TABLE, PAPER_TABLES, PaperFigure, REPORT, curves_file, group_table_file, heatmap_stem, report_files,
+};
+pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene, safe_name};
 pub use results::{Estimator, FinishedRun, Results, RunFacts, RunRecord, Stiffness};
 pub use verify::{RunDigest, StudyDir, SuiteDir, SweepDir, checksum, digests, run_list};
 

@@ -116,6 +116,11 @@ impl Table {
         self.rows.is_empty()
     }
 
+    /// Keeps the first `rows` rows.
+    pub fn truncate(&mut self, rows: usize) {
+        self.rows.truncate(rows);
+    }
+
     /// The table as markdown, one line per row, ending in a newline.
     pub fn render(&self) -> String {
         let header: Vec<String> = self.columns.iter().map(|c| markdown_text(&c.name)).collect();

@@ -1,13 +1,11 @@
 //! The paper's Fig. 5 and 6 drawn from a sweep's series: both strategies at
 //! the paper's conditions, the measured and the estimated force.
 
-use std::path::Path;
-
 use crate::control::strategy::StrategyKind;
 use crate::error::InputError;
 use crate::run::Outcome;
 use crate::study::compare::{Pair, estimators, pairs};
-use crate::study::plot::{self, Curve, Figure, Panel};
+use crate::study::plot::{self, Figure, Panel};
 use crate::study::report::tables::estimator_label;
 use crate::study::series::{SeriesRow, read_series};
 use crate::study::store::{Estimator, PaperFigure, SweepDir};
@@ -45,10 +43,11 @@ const FIGURES: [FigureSpec; 2] = [
     },
 ];
 
-/// A figure that was drawn: its file (relative to the report) and caption.
+/// A figure that was drawn: its file (relative to the report), caption and PNG.
 pub struct Drawn {
     pub file: String,
     pub caption: String,
+    pub png: Vec<u8>,
 }
 
 /// Why a figure was not drawn.
@@ -88,15 +87,15 @@ fn find_pair<'a>(pairs: &[Pair<'a>], estimator: Estimator, (k, kappa): (f64, f64
     }
 }
 
-/// Draws the paper's figures for the runs of every estimator into `out`, one as each is taken.
-pub fn draw_figures<'a>(dir: &'a SweepDir, out: &'a Path) -> impl Iterator<Item = Result<Drawn, NotDrawn>> + 'a {
+/// Draws the paper's figures for the runs of every estimator, one as each is taken.
+pub fn draw_figures(dir: &SweepDir) -> impl Iterator<Item = Result<Drawn, NotDrawn>> + '_ {
     estimators(&dir.records)
         .into_iter()
-        .flat_map(move |estimator| FIGURES.iter().map(move |spec| draw_figure(dir, out, spec, estimator)))
+        .flat_map(move |estimator| FIGURES.iter().map(move |spec| draw_figure(dir, spec, estimator)))
 }
 
 /// Draws one of the paper's figures for the runs of one estimator.
-fn draw_figure(dir: &SweepDir, out: &Path, spec: &FigureSpec, estimator: Estimator) -> Result<Drawn, NotDrawn> {
+fn draw_figure(dir: &SweepDir, spec: &FigureSpec, estimator: Estimator) -> Result<Drawn, NotDrawn> {
     let file = spec.figure.file(estimator);
     let missing = |reason: String| NotDrawn::Missing(format!("{file} not drawn: {reason}"));
     let strategies = [
@@ -126,20 +125,19 @@ fn draw_figure(dir: &SweepDir, out: &Path, spec: &FigureSpec, estimator: Estimat
         }
         series.push(curves);
     }
-    let panel = |column: usize, force: &str, value: fn(&SeriesRow) -> f64| Panel {
-        title: format!("{}, {force}", strategies[column].1),
-        curves: series[column]
-            .iter()
-            .map(|(label, rows)| Curve {
-                label: label.clone(),
-                points: rows.iter().map(|row| (row.t, value(row))).collect(),
-            })
-            .collect(),
+    let panel = |column: usize, force: &str, value: fn(&SeriesRow) -> f64| {
+        Panel::of(
+            format!("{}, {force}", strategies[column].1),
+            series[column]
+                .iter()
+                .map(|(label, rows)| (label.clone(), rows.iter().map(|row| (row.t, value(row))).collect())),
+        )
     };
     let figure = Figure {
         title: format!("{} ({})", spec.caption, estimator_label(estimator)),
         x_label: "t [s]".to_string(),
         y_label: "||f_perp|| [N]".to_string(),
+        own_y: false,
         rows: vec![
             vec![
                 panel(0, "measured", |r| r.f_perp_meas),
@@ -151,10 +149,11 @@ fn draw_figure(dir: &SweepDir, out: &Path, spec: &FigureSpec, estimator: Estimat
             ],
         ],
     };
-    plot::draw(&figure, &out.join(&file), FIGURE_SIZE)
-        .map_err(|reason| NotDrawn::Failed(InputError::new(out, &file, format!("cannot draw: {reason}"))))?;
+    let png = plot::render(&figure, FIGURE_SIZE)
+        .map_err(|reason| NotDrawn::Failed(InputError::new(&dir.path, &file, format!("cannot draw: {reason}"))))?;
     Ok(Drawn {
         file,
         caption: figure.title,
+        png,
     })
 }

@@ -43,6 +43,10 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
     fn problem(&self) -> Option<(&'static str, String)>;
     /// What names the default output directory: the scene's name, or the suite's.
     fn name(&self) -> &str;
+    /// What a report of the study groups its runs by (a sweep's axes, a suite's
+    /// "class") and the sets of runs it draws curves of (a sweep's one, a suite's
+    /// classes): the report's file names follow from them.
+    fn report_names(&self) -> (Vec<String>, Vec<String>);
 
     /// Where the study of `shard` goes by default: `<command>-<name>[-shard-K-of-N]`.
     fn default_dir(&self, shard: Shard) -> PathBuf {
@@ -171,6 +175,11 @@ impl StudyManifest for Manifest {
     fn name(&self) -> &str {
         &self.scene_name
     }
+
+    fn report_names(&self) -> (Vec<String>, Vec<String>) {
+        let axes = self.product.axes.iter().map(|a| a.key.clone()).collect();
+        (axes, vec![String::new()])
+    }
 }
 
 /// One scene of a suite as its manifest holds it.
@@ -273,17 +282,22 @@ impl StudyManifest for SuiteManifest {
     fn name(&self) -> &str {
         &self.name
     }
+
+    fn report_names(&self) -> (Vec<String>, Vec<String>) {
+        let mut classes: Vec<String> = self.scenes.iter().map(|s| s.class.clone()).collect();
+        classes.sort();
+        classes.dedup();
+        (vec!["class".to_string()], classes)
+    }
 }
 
 /// The leading columns of a suite's `results.csv`.
 pub const SUITE_KEYS: [&str; 2] = ["file", "class"];
 
-/// `<command>-<name>`, with `-shard-K-of-N` for a shard, in the working directory;
-/// every character of the name but letters, digits, `-`, `_` and `.` replaced by
-/// `_`, so that no scene name leads out of the working directory.
-fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
-    let safe: String = name
-        .chars()
+/// `name` with every character but letters, digits, `-`, `_` and `.` replaced
+/// by `_`: safe as (part of) a file name, never leading out of a folder.
+pub fn safe_name(name: &str) -> String {
+    name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_.".contains(c) {
                 c
@@ -291,7 +305,13 @@ fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
                 '_'
             }
         })
-        .collect();
+        .collect()
+}
+
+/// `<command>-<name>`, with `-shard-K-of-N` for a shard, in the working directory;
+/// the name made [`safe_name`], so that no scene name leads out of the working directory.
+fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
+    let safe = safe_name(name);
     if shard.is_whole() {
         PathBuf::from(format!("{command}-{safe}"))
     } else {

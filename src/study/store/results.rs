@@ -195,6 +195,12 @@ pub struct RunRecord {
     /// Absent from the results of older versions.
     #[serde(default)]
     pub orientation_gain: Option<f64>,
+    /// RMS f_perp of the joint-torque channel [N], in results that have it.
+    #[serde(default)]
+    pub rms_f_perp_sensed: Option<f64>,
+    /// Speed along d over the last 2 s [m/s], in results that have it.
+    #[serde(default)]
+    pub final_speed: Option<f64>,
 }
 
 /// `results.csv`: the leading keys, the `--json` fields, then the [`RunFacts`].
