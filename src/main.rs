@@ -10,6 +10,7 @@ use mechlab::error::InputError;
 use mechlab::exit::{Exit, report_input_error};
 use mechlab::study::generate::{Class, GenerateArgs, generate_command};
 use mechlab::study::merge::{MergeArgs, merge_command};
+use mechlab::study::paired::{CompareArgs, compare_command};
 use mechlab::study::plan::Shard;
 use mechlab::study::report::{ReportArgs, report_command};
 use mechlab::study::suite::{COMMAND_LINE, SuiteArgs, suite_command};
@@ -139,17 +140,36 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
-    /// Compare the strategies beside the paper: report.md (printed too) and the Fig. 5/6 PNGs.
+    /// Report on a sweep or suite: report.md (printed too), PNG figures, a CSV per table.
+    ///
+    /// Per swept axis (per class for a suite): opened rate with its 95 % Wilson interval,
+    /// time to open, peak and RMS forces; heat maps for every pair of swept axes; the runs'
+    /// f_perp(t) and opening(t) curves (from series/); failures by kind. For the paper's
+    /// study (both strategies in matched pairs) the paper's claims, tables and Fig. 5/6 first.
     Report {
-        /// A sweep directory (one whole sweep, or merged shards).
+        /// A sweep or suite directory (one whole study, or merged shards).
         dir: PathBuf,
-        /// Where report.md and the figures go [default: the sweep directory].
+        /// Where report.md, the figures and the tables go [default: the study directory].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// The same sweep with one modelled effect off, LABEL=DIR (repeatable): the
         /// claims table says which verdicts change, and an ablation table is added.
         #[arg(long, value_name = "LABEL=DIR")]
         ablation: Vec<String>,
+    },
+    /// Compare two suites (or two sweeps) over the same scenes, pair by pair.
+    ///
+    /// Writes DIR/compare.md (printed too), outcomes.csv, only_one_opened.csv,
+    /// differences.csv (paired differences B - A with the sign test and the Wilcoxon
+    /// signed-rank test, per class) and scenes.csv, and DIR/compare.json.
+    Compare {
+        /// The first study (A): a suite or sweep directory.
+        a: PathBuf,
+        /// The second study (B), over the same scenes.
+        b: PathBuf,
+        /// Output directory [default: compare-<A>-vs-<B>].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
 }
 
@@ -223,6 +243,7 @@ fn execute(command: Command) -> Exit {
             out,
             ablations: ablation,
         }),
+        Command::Compare { a, b, out } => compare_command(&CompareArgs { a, b, out }),
     }
 }
 

@@ -164,7 +164,8 @@ pub fn curves_section(doc: &mut Document, data: &StudyData) -> Result<(), InputE
 }
 
 /// The colour and legend entry of each run of `set`: one per run for a few
-/// runs, else one per outcome (opened, did not open) named once.
+/// runs; else one per value of the first grouping that has two to ten values
+/// among them, or else one per outcome (opened, did not open), each named once.
 fn colours(data: &StudyData, set: &CurveSet) -> Vec<(usize, usize, Option<String>)> {
     if set.runs.len() <= RUN_COLOURS {
         return set
@@ -174,10 +175,29 @@ fn colours(data: &StudyData, set: &CurveSet) -> Vec<(usize, usize, Option<String
             .map(|(c, &i)| (i, c, Some(data.labels[i].clone())))
             .collect();
     }
-    let opened = |i: &usize| data.records[*i].outcome == Outcome::Opened;
-    let (ok, failed): (Vec<usize>, Vec<usize>) = set.runs.iter().partition(|i| opened(i));
+    let distinct = |g: &Grouping| {
+        let mut values: Vec<usize> = set.runs.iter().map(|&i| g.of_run[i]).collect();
+        values.sort_unstable();
+        values.dedup();
+        values
+    };
+    let by_value = data.groupings.iter().find(|g| (2..=RUN_COLOURS).contains(&distinct(g).len()));
+    let groups: Vec<(String, Vec<usize>)> = match by_value {
+        Some(g) => distinct(g)
+            .into_iter()
+            .map(|v| {
+                let name = format!("{}={}", g.name.rsplit('.').next().unwrap_or(&g.name), g.ticks[v]);
+                (name, set.runs.iter().copied().filter(|&i| g.of_run[i] == v).collect())
+            })
+            .collect(),
+        None => {
+            let opened = |i: &usize| data.records[*i].outcome == Outcome::Opened;
+            let (ok, failed): (Vec<usize>, Vec<usize>) = set.runs.iter().partition(|i| opened(i));
+            vec![("opened".to_string(), ok), ("did not open".to_string(), failed)]
+        }
+    };
     let mut order = Vec::new();
-    for (colour, runs, name) in [(0, &ok, "opened"), (1, &failed, "did not open")] {
+    for (colour, (name, runs)) in groups.iter().enumerate() {
         for (k, &i) in runs.iter().enumerate() {
             order.push((i, colour, (k == 0).then(|| format!("{name} ({})", runs.len()))));
         }
