@@ -300,3 +300,61 @@ fn an_invalid_scene_writes_no_recording() {
     assert!(stderr.contains("mechanism.mass"), "{stderr}");
     assert!(!rrd.exists(), "a recording was written for an invalid scene");
 }
+
+/// The plots cover the whole run: every view's time axis is set to all of it
+/// (the viewer's own default for a run over a minute is 30 s around the time
+/// cursor). The outcome, with the opening in degrees for a door, stands as a
+/// label in the 3D view at the run's end.
+#[test]
+fn plots_show_the_whole_run_and_the_3d_view_ends_with_the_outcome() {
+    use rerun::Points3D;
+    use rerun::blueprint::components::TimeRange;
+    use rerun::external::re_sdk_types::blueprint::archetypes::TimeAxis;
+    use rerun::external::re_sdk_types::datatypes::TimeRange as Range;
+    use rerun::log::LogMsg;
+
+    let setup = common::seven(prepare(&scene("door.toml"), &[Override::parse("sim.duration=1.5").unwrap()]).unwrap());
+    let (mut recorder, storage) = Recorder::memory(&setup, DEFAULT_RATE_HZ).unwrap();
+    let summary = run(&setup, &mut recorder, None).unwrap();
+    let msgs = storage.take();
+    let blueprint: Vec<Chunk> = msgs
+        .iter()
+        .filter_map(|m| match m {
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Blueprint => Chunk::from_arrow_msg(arrow).ok(),
+            _ => None,
+        })
+        .collect();
+    let paths = entity_paths(&blueprint);
+    let views: Vec<&String> = paths
+        .iter()
+        .filter(|p| p.starts_with("/view/") && p.matches('/').count() == 2)
+        .collect();
+    // 7 plots, 2 3D views and the event log.
+    assert_eq!(views.len(), 10, "{paths:?}");
+    let component = TimeAxis::descriptor_view_range().component;
+    for view in views {
+        let axis = format!("{view}/TimeAxis");
+        let ranges: Vec<TimeRange> = chunks_of(&blueprint, &axis)
+            .flat_map(|c| c.iter_component::<TimeRange>(component).flat_map(|row| row.to_vec()).collect::<Vec<_>>())
+            .collect();
+        assert_eq!(ranges, [TimeRange(Range::EVERYTHING)], "{axis}");
+    }
+
+    let chunks = recording_chunks(msgs);
+    let labels = Points3D::descriptor_labels().component;
+    let ends: Vec<(f64, String)> = chunks_of(&chunks, "/world/outcome")
+        .flat_map(|c| {
+            let times = c.iter_component_indices(mechlab::record::SIM_TIME.into(), labels);
+            let texts = c.iter_component::<rerun::components::Text>(labels);
+            times
+                .zip(texts)
+                .map(|((t, _), text)| (t.as_i64() as f64 * 1e-9, text[0].as_str().to_string()))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let degrees = summary.opening * 180.0 / std::f64::consts::PI;
+    let expected = format!("timeout after {:.1} s at {degrees:.1} deg", summary.sim_time);
+    assert_eq!(ends.len(), 1, "{ends:?}");
+    assert_eq!(ends[0].1, expected);
+    assert!((ends[0].0 - summary.sim_time).abs() < 1e-9, "{ends:?} at {}", summary.sim_time);
+}

@@ -3,10 +3,13 @@
 //! The 3D scene lives under `/world` and is logged at a decimated rate; of the
 //! time series under `/plots` the two f_perp series get one sample per control
 //! step, the others one per 3D frame; events go to the text
-//! log `/events`. A blueprint stored in the file lays out the 3D view beside the
-//! plots with the time cursor at the end. Timelines: `sim_time` (simulated
+//! log `/events`, and the outcome stands as a label in the 3D view at the end.
+//! A blueprint stored in the file lays out the 3D view beside the plots, which
+//! show the whole run, with the time cursor at the end. Timelines: `sim_time` (simulated
 //! seconds) and the `step` sequence. The recorder only reads the run.
 
+mod ending;
+mod layout;
 mod plots;
 mod scene;
 
@@ -15,11 +18,6 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
-use rerun::blueprint::components::{PanelState, PlayState};
-use rerun::blueprint::{
-    Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView,
-    Vertical,
-};
 use rerun::components::TextLogLevel;
 use rerun::external::re_build_info::CrateVersion;
 use rerun::external::re_log_encoding::{EncodeError, Encoder, EncodingOptions};
@@ -32,7 +30,7 @@ use rerun::{
 use crate::files::StagedFile;
 use crate::robot::RobotModel;
 use crate::run::{Event, Observer, StepSample, Summary};
-use crate::scene::strategy_name;
+use crate::scene::{MechanismKind, strategy_name};
 use crate::setup::Setup;
 use crate::sim::World;
 use crate::sim::shapes::ArmShapes;
@@ -203,6 +201,8 @@ pub struct Recorder<const N: usize> {
     handle_path: HandlePath,
     /// The newest 3D state not yet logged, with its step count and sample (none at the start).
     pending: Option<(u64, Frame, Option<StepSample<N>>)>,
+    /// Whether the mechanism turns (its opening is shown in degrees).
+    revolute: bool,
 }
 
 /// 3D frames buffered before they are sent.
@@ -226,6 +226,7 @@ impl<const N: usize> Recorder<N> {
         }));
         let stream = builder.buffered()?;
         stream.set_sink(Box::new(RrdSink(file.clone())));
+        layout::send(&stream, &setup.robot)?;
         let mut recorder = Recorder::new(stream, setup, rate_hz);
         recorder.file = Some(file);
         Ok(recorder)
@@ -234,6 +235,7 @@ impl<const N: usize> Recorder<N> {
     /// A recording kept in memory (for tests): the messages are in the returned storage.
     pub fn memory(setup: &Setup<N>, rate_hz: f64) -> Result<(Self, MemorySinkStorage), RecordError> {
         let (stream, storage) = builder(setup, rate_hz)?.memory()?;
+        layout::send(&stream, &setup.robot)?;
         Ok((Recorder::new(stream, setup, rate_hz), storage))
     }
 
@@ -252,6 +254,7 @@ impl<const N: usize> Recorder<N> {
             frames: FrameBuffer::default(),
             handle_path: HandlePath::default(),
             pending: None,
+            revolute: matches!(setup.scene.mechanism.kind, MechanismKind::Revolute { .. }),
         }
     }
 
@@ -296,7 +299,6 @@ fn set_time(stream: &RecordingStream, t: f64, steps: u64) {
     stream.set_time_sequence(STEP, steps as i64);
 }
 
-/// The stream's settings: application `mechlab`, the recording named after the scene, the blueprint.
 /// Checks a 3D frame rate [Hz].
 pub fn check_rate(rate_hz: f64) -> Result<(), RecordError> {
     if rate_hz.is_finite() && rate_hz > 0.0 {
@@ -306,60 +308,13 @@ pub fn check_rate(rate_hz: f64) -> Result<(), RecordError> {
     }
 }
 
+/// The stream's settings: application `mechlab`, the recording named after the scene.
 fn builder<const N: usize>(setup: &Setup<N>, rate_hz: f64) -> Result<RecordingStreamBuilder, RecordError> {
     check_rate(rate_hz)?;
     let scene = &setup.scene;
     Ok(RecordingStreamBuilder::new("mechlab")
         .enabled(true)
-        .recording_name(format!("{} ({})", scene.name, strategy_name(scene.controller.strategy)))
-        .with_blueprint(blueprint(&setup.robot)))
-}
-
-/// The layout: the 3D views (the arm as it looks, and its collision shapes) and
-/// the events on the left, the plots on the right, time at the end.
-fn blueprint<const N: usize>(robot: &RobotModel<N>) -> Blueprint {
-    let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
-    let (visuals, collisions) = scene::shape_entities(robot);
-    let world_without = |hidden: &[rerun::EntityPath]| {
-        let rules = hidden.iter().map(|path| format!("- {path}"));
-        std::iter::once("+ /world/**".to_string())
-            .chain(rules)
-            .collect::<Vec<_>>()
-    };
-    let views = Tabs::new([
-        Spatial3DView::new("arm and mechanism")
-            .with_origin("/world")
-            .with_contents(world_without(&collisions))
-            .into(),
-        Spatial3DView::new("collision shapes")
-            .with_origin("/world")
-            .with_contents(world_without(&visuals))
-            .into(),
-    ]);
-    let left = Vertical::new([views.into(), TextLogView::new("events").with_origin(EVENTS).into()])
-        .with_row_shares([5.0, 1.0]);
-    let joints = Tabs::new([
-        plot("q [rad]", "/plots/q"),
-        plot("q_v [rad]", "/plots/q_v"),
-        plot("commanded torque [N m]", "/plots/tau"),
-        plot("task error per priority level", "/plots/task_error"),
-    ]);
-    let right = Vertical::new([
-        plot("f_perp: force across the true tangent [N]", "/plots/f_perp"),
-        plot("force along d [N]", "/plots/f_along_d"),
-        plot("opening [m or rad]", "/plots/opening"),
-        joints.into(),
-    ]);
-    Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([3.0, 2.0]))
-        .with_auto_views(false)
-        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-        .with_time_panel(
-            TimePanel::new()
-                .with_state(PanelState::Collapsed)
-                .with_timeline(SIM_TIME)
-                .with_play_state(PlayState::Following),
-        )
+        .recording_name(format!("{} ({})", scene.name, strategy_name(scene.controller.strategy))))
 }
 
 impl<const N: usize> Observer<N> for Recorder<N> {
@@ -398,9 +353,12 @@ impl<const N: usize> Observer<N> for Recorder<N> {
 
     /// Sends what is buffered and closes the recording; the file is then complete
     /// and in place.
-    fn finish(&mut self, _summary: &Summary) -> std::io::Result<()> {
+    fn finish(&mut self, summary: &Summary) -> std::io::Result<()> {
         self.record_pending_frame()?;
         let stream = open(&self.stream)?;
+        if let Some(handle) = self.handle_path.last() {
+            ending::log_outcome(stream, summary, self.revolute, handle).map_err(io_error)?;
+        }
         self.frames.send(stream, &self.moving).map_err(io_error)?;
         self.plots.send(stream).map_err(io_error)?;
         self.frame_plots.send(stream).map_err(io_error)?;

@@ -488,6 +488,11 @@ impl HandlePath {
         }
     }
 
+    /// The newest point of the path.
+    pub fn last(&self) -> Option<Vector3<f64>> {
+        self.last
+    }
+
     /// Logs the path at the stream's current time if it grew.
     pub fn log(&mut self, stream: &RecordingStream) -> RecordingStreamResult<()> {
         if !self.grown {

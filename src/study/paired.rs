@@ -16,7 +16,7 @@ use crate::exit::{Exit, report_input_error, report_output_error};
 use crate::files::{OutputListing, StagedDir};
 use crate::study::plan::cell;
 use crate::study::store::{
-    RunRecord, SUITE_MANIFEST, StudyDir, StudyManifest, SuiteDir, SweepDir, safe_name,
+    RunRecord, SUITE_MANIFEST, StudyDir, StudyManifest, SuiteDir, SweepDir, not_a_study, safe_name,
 };
 
 /// The compare directory's manifest.
@@ -42,6 +42,9 @@ pub enum Side {
 impl Side {
     /// Opens a whole sweep or suite directory.
     pub fn open(dir: &Path) -> Result<Side, InputError> {
+        if let Some(e) = not_a_study(dir) {
+            return Err(e);
+        }
         let side = if dir.join(SUITE_MANIFEST).is_file() {
             Side::Suite(StudyDir::open(dir)?)
         } else {

@@ -16,7 +16,7 @@ pub use listing::{
 };
 pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene, safe_name};
 pub use results::{Estimator, FinishedRun, Results, RunFacts, RunRecord, Stiffness};
-pub use verify::{RunDigest, StudyDir, SuiteDir, SweepDir, checksum, digests, run_list};
+pub use verify::{RunDigest, StudyDir, SuiteDir, SweepDir, checksum, digests, not_a_study, run_list};
 
 pub const MANIFEST: &str = "sweep.json";
 pub const SUITE_MANIFEST: &str = "suite.json";

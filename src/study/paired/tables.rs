@@ -290,7 +290,7 @@ pub fn render(a: &Side, b: &Side, pairs: &[Pair]) -> (String, Vec<(String, Vec<u
     for ((heading, table), file) in sections.iter().zip(FILES) {
         md += heading;
         if table.is_empty() {
-            md += "None.\n\n";
+            md += "None.\n";
         } else {
             md += &table.render();
         }

@@ -11,7 +11,7 @@ use crate::study::failures::{FailureKind, classify, end_rate};
 use crate::study::plan::{Axis, cell};
 use crate::study::plot::thin;
 use crate::study::series::{SeriesRow, read_series};
-use crate::study::store::{RunRecord, SUITE_MANIFEST, StudyManifest, SuiteDir, SweepDir};
+use crate::study::store::{RunRecord, SUITE_MANIFEST, StudyManifest, SuiteDir, SweepDir, not_a_study};
 
 /// Points kept of each curve for drawing.
 const CURVE_POINTS: usize = 1500;
@@ -104,6 +104,9 @@ pub struct StudyData {
 impl StudyData {
     /// Reads the sweep or suite directory `dir`, its series included.
     pub fn open(dir: &Path) -> Result<StudyData, InputError> {
+        if let Some(e) = not_a_study(dir) {
+            return Err(e);
+        }
         let mut data = if dir.join(SUITE_MANIFEST).is_file() {
             suite_data(SuiteDir::open(dir)?)
         } else {

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::InputError;
 use crate::study::series::series_path;
 use crate::study::store::{
-    Manifest, RESULTS, Results, RunRecord, SERIES, StudyManifest, SuiteManifest, open_study_file,
+    MANIFEST, Manifest, RESULTS, Results, RunRecord, SERIES, SUITE_MANIFEST, StudyManifest, SuiteManifest,
+    open_study_file,
 };
 
 /// Checksums of one run's files (FNV-1a, 64 bit, in hex).
@@ -76,6 +77,21 @@ pub struct StudyDir<M> {
 pub type SweepDir = StudyDir<Manifest>;
 /// A suite directory.
 pub type SuiteDir = StudyDir<SuiteManifest>;
+
+/// A directory that holds neither a sweep's nor a suite's manifest, said so.
+pub fn not_a_study(dir: &Path) -> Option<InputError> {
+    let holds = |file: &str| dir.join(file).exists();
+    (dir.is_dir() && !holds(MANIFEST) && !holds(SUITE_MANIFEST)).then(|| {
+        InputError::new(
+            dir,
+            MANIFEST,
+            format!(
+                "not a study: it holds neither {MANIFEST} (written by `mechlab sweep`) nor {SUITE_MANIFEST} (written \
+                 by `mechlab suite`)"
+            ),
+        )
+    })
+}
 
 impl<M: StudyManifest> StudyDir<M> {
     pub fn open(dir: &Path) -> Result<StudyDir<M>, InputError> {
