@@ -166,7 +166,8 @@ impl Thinning {
 }
 
 /// How a value is written: in full (the shortest text that reads back as the
-/// same number), or rounded to `significant` digits.
+/// same number), or rounded to `significant` digits (in exponent form below
+/// 1e-3 and from 1e7 on, `3.08102e-6`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Precision {
     pub significant: Option<u32>,
@@ -180,14 +181,20 @@ impl Precision {
     pub fn write(self, x: f64, out: &mut String) {
         use std::fmt::Write as _;
         out.clear();
-        let shown = match self.significant {
+        match self.significant {
             Some(digits) if x.is_finite() && x != 0.0 => {
                 let rounded = format!("{:.*e}", digits.clamp(1, MAX_SIGNIFICANT) as usize - 1, x);
-                rounded.parse::<f64>().unwrap_or(x)
+                let rounded = rounded.parse::<f64>().unwrap_or(x);
+                // Exponent form where plain digits would run long.
+                if (1e-3..1e7).contains(&rounded.abs()) {
+                    write!(out, "{rounded}")
+                } else {
+                    write!(out, "{rounded:e}")
+                }
             }
-            _ => x,
-        };
-        write!(out, "{shown}").expect("writing to a String");
+            _ => write!(out, "{x}"),
+        }
+        .expect("writing to a String");
     }
 }
 
@@ -216,7 +223,8 @@ mod tests {
         assert_eq!(shown(None, 0.1 + 0.2, &mut out), "0.30000000000000004");
         assert_eq!(shown(Some(6), 0.1 + 0.2, &mut out), "0.3");
         assert_eq!(shown(Some(3), -123456.0, &mut out), "-123000");
-        assert_eq!(shown(Some(4), 0.000123456, &mut out), "0.0001235");
+        assert_eq!(shown(Some(4), 0.000123456, &mut out), "1.235e-4");
+        assert_eq!(shown(Some(4), 0.00123456, &mut out), "0.001235");
         assert_eq!(shown(Some(2), 0.0, &mut out), "0");
         assert_eq!(shown(Some(2), f64::NAN, &mut out), "NaN");
     }
