@@ -10,11 +10,11 @@ use crate::files::{NamedPath, check_outputs};
 use crate::interrupt::interrupt_flag;
 use crate::record::{DEFAULT_RATE_HZ, Recorder, check_rate};
 use crate::robot::{PackagePath, mesh_files, resolve, shape_files};
+use crate::run::columns::{MAX_SIGNIFICANT, Precision};
 use crate::run::{Event, Observer, Observers, Outcome, StepSample, Summary, run};
 use crate::scene::{Override, Scene, UrdfSource, strategy_name};
 use crate::setup::{AnySetup, Setup};
 use crate::sim::World;
-use crate::run::columns::{MAX_SIGNIFICANT, Precision};
 use crate::trace::{TraceFormat, TraceWriter};
 use crate::with_setup;
 

@@ -252,11 +252,12 @@ const TYPED_OPTIONS: [&str; 3] = ["shard", "kind", "series_every"];
 
 /// A number of control steps, at least 1.
 fn positive_steps(text: &str) -> Result<u64, String> {
-    text.trim()
-        .parse::<u64>()
-        .ok()
-        .filter(|n| *n >= 1)
-        .ok_or_else(|| format!("must be a whole number of steps, at least 1, got \"{}\"", text.escape_debug()))
+    text.trim().parse::<u64>().ok().filter(|n| *n >= 1).ok_or_else(|| {
+        format!(
+            "must be a whole number of steps, at least 1, got \"{}\"",
+            text.escape_debug()
+        )
+    })
 }
 
 /// Prints what clap refused (or the help or version asked for). A refused value
@@ -269,7 +270,9 @@ fn usage_error(error: &clap::Error) -> Exit {
     };
     let reason = std::error::Error::source(error).map(ToString::to_string);
     if let (Some(flag), Some(reason)) = (refused, reason)
-        && TYPED_OPTIONS.iter().any(|id| flag == format!("--{}", id.replace('_', "-")))
+        && TYPED_OPTIONS
+            .iter()
+            .any(|id| flag == format!("--{}", id.replace('_', "-")))
     {
         return report_input_error(&InputError::new(&error_file(), flag, reason));
     }

@@ -745,7 +745,7 @@ fn scene_names_and_values_are_escaped_in_markdown() {
     let (code, report, stderr) = mechlab_within(&["report", s(&out)], QUICK);
     assert_eq!(code, 0, "{stderr}");
     let heading = report.lines().next().unwrap();
-    assert_eq!(heading, "# evil \\| name\\n# heading: hierarchical vs conflicting");
+    assert_eq!(heading, "# evil \\| name\\n# heading: sweep report");
     assert_eq!(report.lines().filter(|l| l.starts_with("# ")).count(), 1, "{report}");
 }
 

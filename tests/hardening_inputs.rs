@@ -806,7 +806,7 @@ fn study_files_that_are_devices_are_refused_not_read_without_end() {
 }
 
 /// Defect 16: `report` refuses a repeated ablation label, an `--out` that is another
-/// study, and a suite directory, saying so.
+/// study, and a suite directory as an ablation, saying so.
 #[test]
 fn report_refuses_repeated_labels_other_studies_and_suites() {
     let dir = scratch("report-inputs");
@@ -833,7 +833,11 @@ fn report_refuses_repeated_labels_other_studies_and_suites() {
     let suite = dir.join("suite");
     let (code, _, stderr) = mechlab_within(&["suite", s(&tiny), "--out", s(&suite)], QUICK);
     assert!(code == 0 || code == 1, "{stderr}");
+    // A suite is reported on, but an ablation of the paper's sweep must be a sweep.
     let (code, _, stderr) = mechlab_within(&["report", s(&suite)], QUICK);
+    assert_eq!(code, 0, "{stderr}");
+    let ablation = format!("suite={}", s(&suite));
+    let (code, _, stderr) = mechlab_within(&["report", s(&sweep), "--ablation", &ablation], QUICK);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("is a directory written by `mechlab suite`"), "{stderr}");
 }

@@ -335,7 +335,11 @@ fn plots_show_the_whole_run_and_the_3d_view_ends_with_the_outcome() {
     for view in views {
         let axis = format!("{view}/TimeAxis");
         let ranges: Vec<TimeRange> = chunks_of(&blueprint, &axis)
-            .flat_map(|c| c.iter_component::<TimeRange>(component).flat_map(|row| row.to_vec()).collect::<Vec<_>>())
+            .flat_map(|c| {
+                c.iter_component::<TimeRange>(component)
+                    .flat_map(|row| row.to_vec())
+                    .collect::<Vec<_>>()
+            })
             .collect();
         assert_eq!(ranges, [TimeRange(Range::EVERYTHING)], "{axis}");
     }
@@ -356,5 +360,9 @@ fn plots_show_the_whole_run_and_the_3d_view_ends_with_the_outcome() {
     let expected = format!("timeout after {:.1} s at {degrees:.1} deg", summary.sim_time);
     assert_eq!(ends.len(), 1, "{ends:?}");
     assert_eq!(ends[0].1, expected);
-    assert!((ends[0].0 - summary.sim_time).abs() < 1e-9, "{ends:?} at {}", summary.sim_time);
+    assert!(
+        (ends[0].0 - summary.sim_time).abs() < 1e-9,
+        "{ends:?} at {}",
+        summary.sim_time
+    );
 }

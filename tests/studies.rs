@@ -34,7 +34,12 @@ fn scenes(dir: &Path) -> PathBuf {
     let folder = dir.join("scenes");
     std::fs::create_dir_all(&folder).unwrap();
     for (name, mass) in [("a-light", "0.1"), ("b-light", "0.15")] {
-        drawer(&folder, name, "light", &[("mass", mass), ("opening", "0.005"), ("duration", "1.5")]);
+        drawer(
+            &folder,
+            name,
+            "light",
+            &[("mass", mass), ("opening", "0.005"), ("duration", "1.5")],
+        );
     }
     drawer(&folder, "c-heavy", "heavy", &[("duration", "0.3")]);
     folder
@@ -60,7 +65,10 @@ fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 fn field<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
-    &row[header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no {name} in {header:?}"))]
+    &row[header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no {name} in {header:?}"))]
 }
 
 /// The Wilson score interval written out: (p + z^2/2n +- z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
@@ -93,7 +101,10 @@ fn a_suite_report_has_class_tables_with_wilson_intervals_curves_and_failure_kind
             .iter()
             .filter(|r| row[0] == "all" || field(&header, r, "class") == row[0])
             .collect();
-        let opened = members.iter().filter(|r| field(&header, r, "outcome") == "opened").count();
+        let opened = members
+            .iter()
+            .filter(|r| field(&header, r, "outcome") == "opened")
+            .count();
         assert_eq!(field(&table_header, row, "runs"), members.len().to_string());
         assert_eq!(field(&table_header, row, "opened"), opened.to_string());
         let (low, high) = wilson(opened as f64, members.len() as f64);
@@ -126,7 +137,12 @@ fn a_suite_report_has_class_tables_with_wilson_intervals_curves_and_failure_kind
 #[test]
 fn a_sweep_report_draws_a_heat_map_per_pair_of_axes_and_refuses_what_is_not_a_study() {
     let dir = scratch("studies-sweep-report");
-    let fast = drawer(&dir, "fast", "light", &[("mass", "0.1"), ("opening", "0.005"), ("duration", "1.5")]);
+    let fast = drawer(
+        &dir,
+        "fast",
+        "light",
+        &[("mass", "0.1"), ("opening", "0.005"), ("duration", "1.5")],
+    );
     let out = dir.join("sweep");
     let (code, _, stderr) = mechlab(&[
         "sweep",
@@ -142,7 +158,10 @@ fn a_sweep_report_draws_a_heat_map_per_pair_of_axes_and_refuses_what_is_not_a_st
     let (code, stdout, stderr) = mechlab(&["report", s(&out)]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.starts_with("# drawer_vertical: sweep report\n"), "{stdout}");
-    assert!(!stdout.contains("The paper's claims"), "not the paper's study:\n{stdout}");
+    assert!(
+        !stdout.contains("The paper's claims"),
+        "not the paper's study:\n{stdout}"
+    );
     let stem = "heatmap_controller.kappa_x_mechanism.mass";
     let heat = image::open(out.join(format!("{stem}.png"))).unwrap().to_rgb8();
     assert!(heat.width() == 1400 && heat.height() >= 900);
@@ -154,7 +173,12 @@ fn a_sweep_report_draws_a_heat_map_per_pair_of_axes_and_refuses_what_is_not_a_st
         assert_eq!(field(&header, cell, "opened"), "1");
     }
     assert_eq!(rows.len(), 4);
-    for file in ["by_controller.kappa.csv", "by_mechanism.mass.csv", "curves.png", "failure_kinds.csv"] {
+    for file in [
+        "by_controller.kappa.csv",
+        "by_mechanism.mass.csv",
+        "curves.png",
+        "failure_kinds.csv",
+    ] {
         assert!(out.join(file).is_file(), "{file}");
     }
 
@@ -191,7 +215,11 @@ fn compare_of_a_suite_with_itself_reports_no_difference_and_of_another_the_diffe
         let (header, differences) = csv_rows(&out.join("differences.csv"));
         assert!(!differences.is_empty());
         for row in &differences {
-            assert_eq!(field(&header, row, "equal"), field(&header, row, "pairs"), "{name}: {row:?}");
+            assert_eq!(
+                field(&header, row, "equal"),
+                field(&header, row, "pairs"),
+                "{name}: {row:?}"
+            );
             assert_eq!(field(&header, row, "sign_test_p"), "1");
             assert_eq!(field(&header, row, "wilcoxon_p"), "1");
         }
@@ -214,7 +242,10 @@ fn compare_of_a_suite_with_itself_reports_no_difference_and_of_another_the_diffe
     let (result_header, rows_a) = results(&a);
     assert_eq!(scenes_rows.len(), rows_a.len());
     for (row, result) in scenes_rows.iter().zip(&rows_a) {
-        assert_eq!(field(&header, row, "outcome_a"), field(&result_header, result, "outcome"));
+        assert_eq!(
+            field(&header, row, "outcome_a"),
+            field(&result_header, result, "outcome")
+        );
     }
 
     // Studies over different scenes: exit 2 naming the second, nothing written.
@@ -267,14 +298,22 @@ fn trace_every_10_writes_a_tenth_of_the_rows_with_the_same_first_and_last_row() 
             let (x, v): (f64, f64) = (text.parse().unwrap(), value.parse().unwrap());
             assert!((x - v).abs() <= 5e-6 * v.abs(), "{text} for {value}");
             let mantissa = text.split('e').next().unwrap();
-            let digits = mantissa.trim_start_matches(['-', '0', '.']).chars().filter(char::is_ascii_digit).count();
+            let digits = mantissa
+                .trim_start_matches(['-', '0', '.'])
+                .chars()
+                .filter(char::is_ascii_digit)
+                .count();
             assert!(digits <= 6, "{text}");
         }
     }
     assert!(std::fs::metadata(&rounded).unwrap().len() < std::fs::metadata(&full).unwrap().len() / 2);
 
     // A bad value: exit 2 naming the trace and the flag, no file.
-    for (flag, value) in [("--trace-every", "0"), ("--trace-every", "ten"), ("--trace-precision", "18")] {
+    for (flag, value) in [
+        ("--trace-every", "0"),
+        ("--trace-every", "ten"),
+        ("--trace-precision", "18"),
+    ] {
         let bad = dir.join("bad.csv");
         let (code, _, stderr) = mechlab(&[&base[..], &["--trace", s(&bad), flag, value]].concat());
         assert_eq!(code, 2, "{flag} {value}");

@@ -66,7 +66,6 @@ fn blueprint<const N: usize>(robot: &RobotModel<N>) -> Blueprint {
         )
 }
 
-
 /// Sends the layout to `stream`: the blueprint as the SDK builds it, with a time
 /// axis over the whole run for every view (the viewer reads it for plots only).
 pub fn send<const N: usize>(stream: &RecordingStream, robot: &RobotModel<N>) -> Result<(), RecordingStreamError> {

@@ -206,7 +206,12 @@ mod tests {
                 None,
                 FailureKind::Diverged,
             ),
-            (Outcome::Aborted, Some("interrupted by the user"), None, FailureKind::Other),
+            (
+                Outcome::Aborted,
+                Some("interrupted by the user"),
+                None,
+                FailureKind::Other,
+            ),
         ];
         for (outcome, reason, rate, kind) in cases {
             assert_eq!(classify(&run(outcome, reason), rate), Some(kind), "{reason:?}");
@@ -223,7 +228,12 @@ mod tests {
         assert!((moving - 2e-3).abs() < 1e-9, "{moving}");
         // Still for 8 s, then 1 mm in the last 2 s.
         let mut late = series(0.0, 8.0);
-        late.extend(series(5e-4, 2.0).into_iter().skip(1).map(|r| SeriesRow { t: r.t + 8.0, ..r }));
+        late.extend(
+            series(5e-4, 2.0)
+                .into_iter()
+                .skip(1)
+                .map(|r| SeriesRow { t: r.t + 8.0, ..r }),
+        );
         let rate = end_rate(&late).unwrap();
         assert!((rate - 5e-4).abs() < 1e-9, "{rate}");
         assert_eq!(end_rate(&series(1.0, 0.0)), None);

@@ -51,8 +51,18 @@ impl Side {
             Side::Sweep(StudyDir::open(dir)?)
         };
         let (shard, file, held, total) = match &side {
-            Side::Sweep(d) => (d.manifest.shard, d.manifest.file(), d.records.len(), d.manifest.total_runs),
-            Side::Suite(d) => (d.manifest.shard, d.manifest.file(), d.records.len(), d.manifest.scenes.len()),
+            Side::Sweep(d) => (
+                d.manifest.shard,
+                d.manifest.file(),
+                d.records.len(),
+                d.manifest.total_runs,
+            ),
+            Side::Suite(d) => (
+                d.manifest.shard,
+                d.manifest.file(),
+                d.records.len(),
+                d.manifest.scenes.len(),
+            ),
         };
         if !shard.is_whole() {
             return Err(InputError::new(
@@ -84,7 +94,11 @@ impl Side {
             Side::Sweep(d) => format!("sweep of {}", d.manifest.scene_name),
             Side::Suite(d) => {
                 let sets = d.manifest.sets.join(", ");
-                let sets = if sets.is_empty() { String::new() } else { format!(", --set {sets}") };
+                let sets = if sets.is_empty() {
+                    String::new()
+                } else {
+                    format!(", --set {sets}")
+                };
                 format!("suite {}{sets}", d.manifest.name)
             }
         }
@@ -209,7 +223,11 @@ fn pair_sweeps(a: &SweepDir, b: &SweepDir) -> Result<Vec<Pair>, InputError> {
         let point = dir.manifest.product.point(run);
         common
             .iter()
-            .map(|k| point[keys.iter().position(|x| x == *k).expect("a common key")].value.clone())
+            .map(|k| {
+                point[keys.iter().position(|x| x == *k).expect("a common key")]
+                    .value
+                    .clone()
+            })
             .map(|v| cell(&v))
             .collect()
     };
@@ -274,7 +292,11 @@ impl OutputListing for CompareManifest {
     const WRITER: &'static str = "compare";
     fn listed_files(text: &str) -> Result<BTreeSet<PathBuf>, String> {
         let manifest: CompareManifest = serde_json::from_str(text).map_err(|e| e.to_string())?;
-        if let Some(bad) = manifest.files.iter().find(|f| f.contains(['/', '\\']) || f.starts_with('.')) {
+        if let Some(bad) = manifest
+            .files
+            .iter()
+            .find(|f| f.contains(['/', '\\']) || f.starts_with('.'))
+        {
             return Err(format!("lists `{bad}`, not a file of the directory"));
         }
         Ok(std::iter::once(COMPARE_MANIFEST.to_string())

@@ -26,8 +26,9 @@ pub const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Panels of more curves than this draw them 1 pixel wide (else 2).
-const THICK_CURVES: usize = 10;
+/// Panels of more curves than this draw them 1 pixel wide (else 2): thick
+/// polylines of jagged curves grow spikes at their joins.
+const THICK_CURVES: usize = 2;
 
 /// One curve of a panel.
 pub struct Curve {
@@ -200,7 +201,6 @@ fn draw_panel(
         .axis_desc_style((FONT_FAMILY, 16))
         .draw()?;
     let mut legend = false;
-    // Thick polylines of jagged curves grow spikes at their joins: many curves are drawn thin.
     let width = if panel.curves.len() > THICK_CURVES { 1 } else { 2 };
     for curve in &panel.curves {
         let style = PALETTE[curve.colour % PALETTE.len()].stroke_width(width);
@@ -235,7 +235,9 @@ mod tests {
 
     #[test]
     fn thinning_keeps_the_envelope() {
-        let points: Vec<(f64, f64)> = (0..10_000).map(|i| (i as f64, if i == 4321 { 9.0 } else { 0.0 })).collect();
+        let points: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (i as f64, if i == 4321 { 9.0 } else { 0.0 }))
+            .collect();
         let thinned = thin(&points, 200);
         assert!(thinned.len() <= 202, "{}", thinned.len());
         assert!(thinned.contains(&(4321.0, 9.0)));

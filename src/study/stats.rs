@@ -162,7 +162,10 @@ mod tests {
         assert!((high - 0.991_119).abs() < 1e-6, "{high}");
         // Newcombe (1998), Table I: 81 of 263, 0.2553 to 0.3662.
         let (low, high) = wilson(81, 263, Z95).unwrap();
-        assert!((low - 0.2553).abs() < 1e-4 && (high - 0.3662).abs() < 1e-4, "{low} {high}");
+        assert!(
+            (low - 0.2553).abs() < 1e-4 && (high - 0.3662).abs() < 1e-4,
+            "{low} {high}"
+        );
         let (low, high) = wilson(0, 10, Z95).unwrap();
         assert_eq!(low, 0.0);
         assert!((high - 0.277_533).abs() < 1e-6, "{high}");

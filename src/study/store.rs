@@ -12,7 +12,8 @@ use std::fs::File;
 use std::path::Path;
 
 pub use listing::{
-    FAILURE_TABLES, OVERALL_TABLE, PAPER_TABLES, PaperFigure, REPORT, curves_file, group_table_file, heatmap_stem, report_files,
+    FAILURE_TABLES, OVERALL_TABLE, PAPER_TABLES, PaperFigure, REPORT, curves_file, group_table_file, heatmap_stem,
+    report_files,
 };
 pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene, safe_name};
 pub use results::{Estimator, FinishedRun, Results, RunFacts, RunRecord, Stiffness};

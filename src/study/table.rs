@@ -101,7 +101,10 @@ impl Table {
         let cells: Vec<Cell> = cells.into_iter().map(Into::into).collect();
         debug_assert_eq!(cells.len(), self.columns.len(), "one cell per column");
         debug_assert!(
-            cells.iter().zip(&self.columns).all(|(c, col)| c.fields.len() == col.csv.len()),
+            cells
+                .iter()
+                .zip(&self.columns)
+                .all(|(c, col)| c.fields.len() == col.csv.len()),
             "one CSV field per CSV column"
         );
         self.rows.push(cells);
@@ -190,9 +193,10 @@ mod tests {
 
     #[test]
     fn csv_holds_the_raw_fields_of_every_cell() {
-        let mut table = Table::new()
-            .column("name", Align::Left)
-            .column_csv("rate", Align::Right, ["rate", "low", "high"]);
+        let mut table =
+            Table::new()
+                .column("name", Align::Left)
+                .column_csv("rate", Align::Right, ["rate", "low", "high"]);
         table.row(vec![
             Cell::text("a|b"),
             Cell {
@@ -201,7 +205,10 @@ mod tests {
             },
         ]);
         assert!(table.render().contains("a\\|b"));
-        assert_eq!(String::from_utf8(table.csv()).unwrap(), "name,rate,low,high\na|b,0.5,0.1,0.9\n");
+        assert_eq!(
+            String::from_utf8(table.csv()).unwrap(),
+            "name,rate,low,high\na|b,0.5,0.1,0.9\n"
+        );
         assert_eq!(Cell::number(None, 2).fields, [""]);
         assert_eq!(Cell::number(Some(1.0 / 3.0), 2).shown, "0.33");
     }

@@ -7,8 +7,8 @@ use crate::run::Outcome;
 use crate::study::paired::{Pair, Side};
 use crate::study::stats::{median, sign_test, wilcoxon};
 use crate::study::store::RunRecord;
-use crate::study::table::{Align, Cell, Table};
 use crate::study::table::markdown_text;
+use crate::study::table::{Align, Cell, Table};
 
 /// A figure compared pair by pair.
 struct Metric {
@@ -16,6 +16,8 @@ struct Metric {
     id: &'static str,
     digits: usize,
     value: fn(&RunRecord) -> Option<f64>,
+    /// Its unit differs between classes (m or rad): not pooled over them.
+    per_class: bool,
 }
 
 const METRICS: [Metric; 6] = [
@@ -24,36 +26,42 @@ const METRICS: [Metric; 6] = [
         id: "time_to_open_s",
         digits: 2,
         value: |r| r.time_to_open,
+        per_class: false,
     },
     Metric {
-        name: "final opening [m or rad]",
+        name: "final opening [m or rad] (per class)",
         id: "opening",
         digits: 4,
         value: |r| Some(r.opening),
+        per_class: true,
     },
     Metric {
         name: "peak grasp force measured [N]",
         id: "peak_force_measured_n",
         digits: 2,
         value: |r| Some(r.peak_force_measured),
+        per_class: false,
     },
     Metric {
         name: "RMS f_perp measured [N]",
         id: "rms_f_perp_measured_n",
         digits: 3,
         value: |r| Some(r.rms_f_perp_measured),
+        per_class: false,
     },
     Metric {
         name: "RMS f_perp estimated [N]",
         id: "rms_f_perp_estimated_n",
         digits: 3,
         value: |r| Some(r.rms_f_perp_estimated),
+        per_class: false,
     },
     Metric {
         name: "RMS f_perp sensed [N]",
         id: "rms_f_perp_sensed_n",
         digits: 3,
         value: |r| r.rms_f_perp_sensed,
+        per_class: false,
     },
 ];
 
@@ -71,7 +79,11 @@ fn outcome_name(r: &RunRecord) -> String {
 /// A p-value cell: shown to 3 significant digits (or in exponent form when tiny).
 fn p_cell(p: f64) -> Cell {
     Cell {
-        shown: if p < 1e-3 { format!("{p:.2e}") } else { format!("{p:.3}") },
+        shown: if p < 1e-3 {
+            format!("{p:.2e}")
+        } else {
+            format!("{p:.3}")
+        },
         fields: vec![p.to_string()],
     }
 }
@@ -178,8 +190,9 @@ fn differences_table(a: &[RunRecord], b: &[RunRecord], pairs: &[Pair]) -> (Table
         .column_csv("sign test p", Align::Right, ["sign_test_p"])
         .column_csv("Wilcoxon p", Align::Right, ["wilcoxon_p", "wilcoxon_exact"]);
     let mut any = false;
+    let several = classes(pairs).len() > 1;
     for class in classes(pairs) {
-        for metric in &METRICS {
+        for metric in METRICS.iter().filter(|m| !(m.per_class && several && class == "all")) {
             let values: Vec<(f64, f64)> = in_class(pairs, &class)
                 .filter_map(|p| Some(((metric.value)(&a[p.a])?, (metric.value)(&b[p.b])?)))
                 .collect();

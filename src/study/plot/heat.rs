@@ -90,7 +90,14 @@ fn draw_heat(area: &Area, panel: &HeatPanel) -> DrawResult {
     area.draw(&Text::new(panel.title.clone(), (w / 2, 8), title))?;
     let (nx, ny) = (panel.x_values.len().max(1) as i32, panel.y_values.len().max(1) as i32);
     let (cell_w, cell_h) = ((w - left - right) / nx, (h - top - bottom) / ny);
-    let values: Vec<f64> = panel.cells.iter().flatten().flatten().copied().filter(|v| v.is_finite()).collect();
+    let values: Vec<f64> = panel
+        .cells
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
     let low = values.iter().copied().fold(f64::INFINITY, f64::min);
     let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let label_size = if cell_h < 30 || cell_w < 60 { 11 } else { 15 };
@@ -125,9 +132,17 @@ fn draw_heat(area: &Area, panel: &HeatPanel) -> DrawResult {
     }
     let axis = TextStyle::from((FONT_FAMILY, 15).into_font());
     let across = axis.pos(Pos::new(HPos::Center, VPos::Bottom));
-    area.draw(&Text::new(short(&panel.x_label), (left + nx * cell_w / 2, h - 8), across))?;
+    area.draw(&Text::new(
+        short(&panel.x_label),
+        (left + nx * cell_w / 2, h - 8),
+        across,
+    ))?;
     let down = axis.pos(Pos::new(HPos::Left, VPos::Bottom));
-    area.draw(&Text::new(format!("{} (down)", short(&panel.y_label)), (6, top - 6), down))?;
+    area.draw(&Text::new(
+        format!("{} (down)", short(&panel.y_label)),
+        (6, top - 6),
+        down,
+    ))?;
     Ok(())
 }
 

@@ -238,7 +238,10 @@ pub fn value_labels(axis: &Axis) -> AxisLabels {
 fn sweep_unit(dir: &SweepDir) -> OpeningUnit {
     let swept = dir.manifest.product.keys().iter().any(|k| k.starts_with("mechanism."));
     let scene: Option<toml::Table> = dir.manifest.scene_toml.parse().ok();
-    let mechanism = scene.as_ref().and_then(|s| s.get("mechanism")).and_then(Value::as_table);
+    let mechanism = scene
+        .as_ref()
+        .and_then(|s| s.get("mechanism"))
+        .and_then(Value::as_table);
     match mechanism {
         Some(m) if !swept && !m.contains_key("urdf") => {
             OpeningUnit::of_kind(m.get("kind").and_then(Value::as_str).unwrap_or(""))
@@ -322,7 +325,10 @@ fn suite_data(dir: SuiteDir) -> StudyData {
         .iter()
         .map(|run| {
             let file = Path::new(&scenes[*run].file);
-            file.file_stem().unwrap_or(file.as_os_str()).to_string_lossy().into_owned()
+            file.file_stem()
+                .unwrap_or(file.as_os_str())
+                .to_string_lossy()
+                .into_owned()
         })
         .collect();
     let curve_sets = classes
@@ -365,7 +371,10 @@ mod tests {
         )
         .unwrap();
         let labels = value_labels(&axis);
-        assert_eq!(labels.values, strings(&["strategy=hierarchical", "strategy=conflicting"]));
+        assert_eq!(
+            labels.values,
+            strings(&["strategy=hierarchical", "strategy=conflicting"])
+        );
         assert_eq!(labels.ticks, strings(&["hierarchical", "conflicting"]));
         assert_eq!(labels.keys, strings(&["strategy"]));
         let plain = value_labels(&Axis::parse_over("controller.kappa=5,10.5").unwrap());

@@ -2,7 +2,7 @@
 //! file) and figures (PNG files), in order. Nothing is written until the whole
 //! report is built, so that bad input leaves no file behind.
 
-use crate::study::table::Table;
+use crate::study::table::{Table, markdown_text};
 
 /// One part of a report.
 enum Block {
@@ -14,7 +14,11 @@ enum Block {
         shown: Option<usize>,
     },
     /// A figure shown with its caption and written to `file`.
-    Figure { file: String, caption: String, png: Vec<u8> },
+    Figure {
+        file: String,
+        caption: String,
+        png: Vec<u8>,
+    },
 }
 
 /// The report's parts in order and the notes at its end.
@@ -79,7 +83,7 @@ impl Document {
                         md += &format!("\nCSV: [{file}]({file})\n\n");
                     }
                 }
-                Block::Figure { file, caption, .. } => md += &format!("![{caption}]({file})\n\n"),
+                Block::Figure { file, caption, .. } => md += &format!("![{}]({file})\n\n", markdown_text(caption)),
             }
         }
         if !self.notes.is_empty() {

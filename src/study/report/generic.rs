@@ -8,7 +8,7 @@ use crate::study::report::data::{Grouping, StudyData};
 use crate::study::report::document::Document;
 use crate::study::stats::{Z95, percentile, wilson};
 use crate::study::store::{FAILURE_TABLES, OVERALL_TABLE, RunRecord, group_table_file};
-use crate::study::table::{Align, Cell, Table};
+use crate::study::table::{Align, Cell, Table, markdown_text};
 
 /// Rows of the list of runs that did not open shown in markdown (the CSV has all).
 const FAILURES_SHOWN: usize = 30;
@@ -85,14 +85,20 @@ pub const RATE_CSV: [&str; 3] = ["opened_rate", "opened_rate_low95", "opened_rat
 
 /// A table of key figures: `leading` columns (markdown and CSV name), then the figures.
 pub fn figures_table(leading: &[&str], sensed: bool) -> Table {
-    let mut table = leading.iter().fold(Table::new(), |t, name| t.column(*name, Align::Left));
+    let mut table = leading
+        .iter()
+        .fold(Table::new(), |t, name| t.column(*name, Align::Left));
     table = table
         .column("runs", Align::Right)
         .column("opened", Align::Right)
         .column_csv("opened % [95 % CI]", Align::Right, RATE_CSV)
         .column_csv("time to open median [s]", Align::Right, ["time_to_open_median_s"])
         .column_csv("p95 [s]", Align::Right, ["time_to_open_p95_s"])
-        .column_csv("peak force meas. median [N]", Align::Right, ["peak_force_measured_median_n"])
+        .column_csv(
+            "peak force meas. median [N]",
+            Align::Right,
+            ["peak_force_measured_median_n"],
+        )
         .column_csv("max [N]", Align::Right, ["peak_force_measured_max_n"])
         .column_csv("RMS f_perp est. [N]", Align::Right, ["rms_f_perp_estimated_n"])
         .column_csv("RMS f_perp meas. [N]", Align::Right, ["rms_f_perp_measured_n"]);
@@ -146,7 +152,10 @@ pub fn group_table(data: &StudyData, grouping: &Grouping) -> Table {
         table.row(cells);
     }
     let mut cells = vec![Cell::text("all")];
-    cells.extend(figures_cells(&KeyFigures::of(&data.records.iter().collect::<Vec<_>>()), sensed));
+    cells.extend(figures_cells(
+        &KeyFigures::of(&data.records.iter().collect::<Vec<_>>()),
+        sensed,
+    ));
     table.row(cells);
     table
 }
@@ -164,13 +173,16 @@ pub fn key_figures_section(doc: &mut Document, data: &StudyData) {
         let sensed = has_sensed(data);
         let mut table = figures_table(&["runs of"], sensed);
         let mut cells = vec![Cell::text("all")];
-        cells.extend(figures_cells(&KeyFigures::of(&data.records.iter().collect::<Vec<_>>()), sensed));
+        cells.extend(figures_cells(
+            &KeyFigures::of(&data.records.iter().collect::<Vec<_>>()),
+            sensed,
+        ));
         table.row(cells);
         doc.table(OVERALL_TABLE, table);
         return;
     }
     for grouping in &data.groupings {
-        doc.text(format!("### By {}\n\n", grouping.name));
+        doc.text(format!("### By {}\n\n", markdown_text(&grouping.name)));
         doc.table(group_table_file(&grouping.name), group_table(data, grouping));
     }
 }

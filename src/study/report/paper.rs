@@ -14,7 +14,10 @@ use crate::study::store::{PAPER_TABLES, RunRecord, SweepDir};
 /// a claim those pairs decide.
 pub fn is_paper_study(records: &[RunRecord]) -> bool {
     let found = pairs(records);
-    !found.is_empty() && CLAIMS.iter().any(|claim| (claim.check)(&found, Force::Estimated).is_some())
+    !found.is_empty()
+        && CLAIMS
+            .iter()
+            .any(|claim| (claim.check)(&found, Force::Estimated).is_some())
 }
 
 /// Appends the paper's sections; a figure the sweep lacks the runs for is a note.

@@ -9,7 +9,7 @@ use crate::study::report::data::{CurveSet, Grouping, StudyData};
 use crate::study::report::document::Document;
 use crate::study::report::generic::{KeyFigures, figures_cells, figures_table, has_sensed};
 use crate::study::store::{RunRecord, curves_file, heatmap_stem};
-use crate::study::table::Cell;
+use crate::study::table::{Cell, markdown_text};
 
 /// Pixel size of a curves figure.
 const CURVES_SIZE: (u32, u32) = (1400, 900);
@@ -123,16 +123,13 @@ fn heatmap(doc: &mut Document, data: &StudyData, down: &Grouping, across: &Group
         (1400, height),
     )
     .map_err(|reason| cannot_draw(data, &format!("{stem}.png"), reason))?;
-    doc.text(format!("### {title}\n\n"));
+    doc.text(format!("### {}\n\n", markdown_text(&title)));
     doc.figure(format!("{stem}.png"), format!("Heat map: {title}"), png);
     let sensed = has_sensed(data);
     let mut table = figures_table(&[&down.name, &across.name], sensed);
     for (d, row) in figures.iter().enumerate() {
         for (a, f) in row.iter().enumerate() {
-            let mut cells = vec![
-                Cell::text(down.values[d].clone()),
-                Cell::text(across.values[a].clone()),
-            ];
+            let mut cells = vec![Cell::text(down.values[d].clone()), Cell::text(across.values[a].clone())];
             cells.extend(figures_cells(f, sensed));
             table.row(cells);
         }
@@ -181,7 +178,10 @@ fn colours(data: &StudyData, set: &CurveSet) -> Vec<(usize, usize, Option<String
         values.dedup();
         values
     };
-    let by_value = data.groupings.iter().find(|g| (2..=RUN_COLOURS).contains(&distinct(g).len()));
+    let by_value = data
+        .groupings
+        .iter()
+        .find(|g| (2..=RUN_COLOURS).contains(&distinct(g).len()));
     let groups: Vec<(String, Vec<usize>)> = match by_value {
         Some(g) => distinct(g)
             .into_iter()
