@@ -1,7 +1,8 @@
 //! Study directories on disk. A sweep's: `sweep.json` (the manifest), `results.csv`
 //! (one row per run) and `series/<run>.csv` (the per-step forces the plots need);
-//! a suite's: `suite.json` and `results.csv`. They are built under a temporary
-//! name and moved into place when complete ([`crate::files::StagedDir`]).
+//! a suite's: `suite.json`, `results.csv` and, with `--series-every`, series. They
+//! are built under a temporary name and moved into place when complete
+//! ([`crate::files::StagedDir`]); a report may add its files.
 
 mod listing;
 mod manifest;
