@@ -10,6 +10,7 @@ use mechlab::error::InputError;
 use mechlab::exit::{Exit, report_input_error};
 use mechlab::study::generate::{Class, GenerateArgs, generate_command};
 use mechlab::study::merge::{MergeArgs, merge_command};
+use mechlab::study::paired::{CompareArgs, compare_command};
 use mechlab::study::plan::Shard;
 use mechlab::study::report::{ReportArgs, report_command};
 use mechlab::study::suite::{COMMAND_LINE, SuiteArgs, suite_command};
@@ -38,6 +39,12 @@ enum Command {
         /// Write a CSV row per control step.
         #[arg(long, value_name = "FILE.csv")]
         trace: Option<PathBuf>,
+        /// Write a trace row every N control steps, and the last [default: 1, every step].
+        #[arg(long, value_name = "N", requires = "trace", allow_hyphen_values = true)]
+        trace_every: Option<String>,
+        /// Round the trace's numbers to DIGITS significant digits (1-17) [default: in full].
+        #[arg(long, value_name = "DIGITS", requires = "trace", allow_hyphen_values = true)]
+        trace_precision: Option<String>,
         /// Write a Rerun recording (open it with `rerun FILE.rrd`).
         #[arg(long, value_name = "FILE.rrd")]
         record: Option<PathBuf>,
@@ -119,6 +126,10 @@ enum Command {
         /// Run only shard K of N: scenes K, K + N, K + 2N, ... (0 <= K < N).
         #[arg(long, value_name = "K/N", allow_hyphen_values = true, value_parser = Shard::parse)]
         shard: Option<Shard>,
+        /// Also write DIR/series/<run>.csv (t, f_perp_est, f_perp_meas, mech_pos) every N
+        /// control steps and at the last, for the curves and failure kinds of `mechlab report`.
+        #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = positive_steps)]
+        series_every: Option<u64>,
     },
     /// Join the shard directories of one sweep or one suite into one, as if run on one machine.
     Merge {
@@ -129,17 +140,36 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
-    /// Compare the strategies beside the paper: report.md (printed too) and the Fig. 5/6 PNGs.
+    /// Report on a sweep or suite: report.md (printed too), PNG figures, a CSV per table.
+    ///
+    /// Per swept axis (per class for a suite): opened rate with its 95 % Wilson interval,
+    /// time to open, peak and RMS forces; heat maps for every pair of swept axes; the runs'
+    /// f_perp(t) and opening(t) curves (from series/); failures by kind. For the paper's
+    /// study (both strategies in matched pairs) the paper's claims, tables and Fig. 5/6 first.
     Report {
-        /// A sweep directory (one whole sweep, or merged shards).
+        /// A sweep or suite directory (one whole study, or merged shards).
         dir: PathBuf,
-        /// Where report.md and the figures go [default: the sweep directory].
+        /// Where report.md, the figures and the tables go [default: the study directory].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// The same sweep with one modelled effect off, LABEL=DIR (repeatable): the
         /// claims table says which verdicts change, and an ablation table is added.
         #[arg(long, value_name = "LABEL=DIR")]
         ablation: Vec<String>,
+    },
+    /// Compare two suites (or two sweeps) over the same scenes, pair by pair.
+    ///
+    /// Writes DIR/compare.md (printed too), outcomes.csv, only_one_opened.csv,
+    /// differences.csv (paired differences B - A with the sign test and the Wilcoxon
+    /// signed-rank test, per class) and scenes.csv, and DIR/compare.json.
+    Compare {
+        /// The first study (A): a suite or sweep directory.
+        a: PathBuf,
+        /// The second study (B), over the same scenes.
+        b: PathBuf,
+        /// Output directory [default: compare-<A>-vs-<B>].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
 }
 
@@ -157,6 +187,8 @@ fn execute(command: Command) -> Exit {
             scene,
             sets,
             trace,
+            trace_every,
+            trace_precision,
             record,
             record_rate,
             json,
@@ -164,6 +196,8 @@ fn execute(command: Command) -> Exit {
             scene,
             sets,
             trace,
+            trace_every,
+            trace_precision,
             record,
             record_rate,
             json,
@@ -194,12 +228,14 @@ fn execute(command: Command) -> Exit {
             out,
             sets,
             shard,
+            series_every,
         } => suite_command(&SuiteArgs {
             inputs,
             jobs: jobs.map(|n| n as usize),
             out,
             sets,
             shard,
+            series_every,
         }),
         Command::Merge { dirs, out } => merge_command(&MergeArgs { dirs, out }),
         Command::Report { dir, out, ablation } => report_command(&ReportArgs {
@@ -207,11 +243,22 @@ fn execute(command: Command) -> Exit {
             out,
             ablations: ablation,
         }),
+        Command::Compare { a, b, out } => compare_command(&CompareArgs { a, b, out }),
     }
 }
 
 /// The options whose values clap parses into types (by argument id).
-const TYPED_OPTIONS: [&str; 2] = ["shard", "kind"];
+const TYPED_OPTIONS: [&str; 3] = ["shard", "kind", "series_every"];
+
+/// A number of control steps, at least 1.
+fn positive_steps(text: &str) -> Result<u64, String> {
+    text.trim().parse::<u64>().ok().filter(|n| *n >= 1).ok_or_else(|| {
+        format!(
+            "must be a whole number of steps, at least 1, got \"{}\"",
+            text.escape_debug()
+        )
+    })
+}
 
 /// Prints what clap refused (or the help or version asked for). A refused value
 /// of a typed option is an input error like the command's others: it names a
@@ -223,7 +270,9 @@ fn usage_error(error: &clap::Error) -> Exit {
     };
     let reason = std::error::Error::source(error).map(ToString::to_string);
     if let (Some(flag), Some(reason)) = (refused, reason)
-        && TYPED_OPTIONS.iter().any(|id| flag == format!("--{id}"))
+        && TYPED_OPTIONS
+            .iter()
+            .any(|id| flag == format!("--{}", id.replace('_', "-")))
     {
         return report_input_error(&InputError::new(&error_file(), flag, reason));
     }

@@ -1,7 +1,8 @@
 //! Study directories on disk. A sweep's: `sweep.json` (the manifest), `results.csv`
 //! (one row per run) and `series/<run>.csv` (the per-step forces the plots need);
-//! a suite's: `suite.json` and `results.csv`. They are built under a temporary
-//! name and moved into place when complete ([`crate::files::StagedDir`]).
+//! a suite's: `suite.json`, `results.csv` and, with `--series-every`, series. They
+//! are built under a temporary name and moved into place when complete
+//! ([`crate::files::StagedDir`]); a report may add its files.
 
 mod listing;
 mod manifest;
@@ -11,10 +12,13 @@ mod verify;
 use std::fs::File;
 use std::path::Path;
 
-pub use listing::{PaperFigure, REPORT};
-pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene};
+pub use listing::{
+    FAILURE_TABLES, OVERALL_TABLE, PAPER_TABLES, PaperFigure, REPORT, curves_file, group_table_file, heatmap_stem,
+    report_files,
+};
+pub use manifest::{Manifest, SUITE_KEYS, StudyManifest, SuiteManifest, SuiteScene, safe_name};
 pub use results::{Estimator, FinishedRun, Results, RunFacts, RunRecord, Stiffness};
-pub use verify::{RunDigest, StudyDir, SuiteDir, SweepDir, checksum, digests, run_list};
+pub use verify::{RunDigest, StudyDir, SuiteDir, SweepDir, checksum, digests, not_a_study, run_list};
 
 pub const MANIFEST: &str = "sweep.json";
 pub const SUITE_MANIFEST: &str = "suite.json";

@@ -30,6 +30,8 @@ pub struct SuiteArgs {
     /// `--set KEY=VALUE`, applied to every scene.
     pub sets: Vec<String>,
     pub shard: Option<Shard>,
+    /// `--series-every N`: write `series/<run>.csv` with a row every N steps.
+    pub series_every: Option<u64>,
 }
 
 /// What an error in the options of `suite` (not in one of its scenes) names as its file.
@@ -73,6 +75,7 @@ impl Study for SuiteArgs {
             name: input_name(&self.inputs[0]),
             scenes,
             sets: self.sets.clone(),
+            series_every: self.series_every,
             mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
             shard,
             digests: Vec::new(),
@@ -159,11 +162,7 @@ fn input_name(input: &Path) -> String {
         .map_or_else(|| "scenes".to_string(), |s| s.to_string_lossy().into_owned())
 }
 
-/// The value at fraction `p` of sorted `values` (nearest rank); `None` if empty.
-pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
-    let rank = (p * sorted.len() as f64).ceil().max(1.0) as usize;
-    sorted.get(rank - 1).copied()
-}
+pub use crate::study::stats::percentile;
 
 /// Prints the summary of a suite directory: a line per class and overall, then
 /// every scene that did not open with its reason.

@@ -18,8 +18,6 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
     const FILE: &'static str;
     /// The command that writes such directories, for messages.
     const COMMAND: &'static str;
-    /// Whether the directory holds `series/<run>.csv`.
-    const HAS_SERIES: bool;
 
     /// The runs of the whole study.
     fn total_runs(&self) -> usize;
@@ -33,12 +31,22 @@ pub trait StudyManifest: Clone + Serialize + DeserializeOwned {
     fn leading_keys(&self) -> Vec<String>;
     /// The leading cells run `run` of the study has in `results.csv`.
     fn leading_cells(&self, run: usize) -> Vec<String>;
+    /// Every how many steps `series/<run>.csv` has a row, if the directory holds series.
+    fn series_every(&self) -> Option<u64>;
+    /// Whether the directory holds `series/<run>.csv`.
+    fn has_series(&self) -> bool {
+        self.series_every().is_some()
+    }
     /// What makes `other` part of a different study, if anything.
     fn difference(&self, other: &Self) -> Option<&'static str>;
     /// What is inconsistent inside the manifest: (key, reason).
     fn problem(&self) -> Option<(&'static str, String)>;
     /// What names the default output directory: the scene's name, or the suite's.
     fn name(&self) -> &str;
+    /// What a report of the study groups its runs by (a sweep's axes, a suite's
+    /// "class") and the sets of runs it draws curves of (a sweep's one, a suite's
+    /// classes): the report's file names follow from them.
+    fn report_names(&self) -> (Vec<String>, Vec<String>);
 
     /// Where the study of `shard` goes by default: `<command>-<name>[-shard-K-of-N]`.
     fn default_dir(&self, shard: Shard) -> PathBuf {
@@ -106,7 +114,11 @@ pub struct Manifest {
 impl StudyManifest for Manifest {
     const FILE: &'static str = MANIFEST;
     const COMMAND: &'static str = "sweep";
-    const HAS_SERIES: bool = true;
+
+    /// Every step.
+    fn series_every(&self) -> Option<u64> {
+        Some(1)
+    }
 
     fn total_runs(&self) -> usize {
         self.total_runs
@@ -163,6 +175,11 @@ impl StudyManifest for Manifest {
     fn name(&self) -> &str {
         &self.scene_name
     }
+
+    fn report_names(&self) -> (Vec<String>, Vec<String>) {
+        let axes = self.product.axes.iter().map(|a| a.key.clone()).collect();
+        (axes, vec![String::new()])
+    }
 }
 
 /// One scene of a suite as its manifest holds it.
@@ -185,6 +202,9 @@ pub struct SuiteManifest {
     pub scenes: Vec<SuiteScene>,
     /// The `--set` overrides applied to every scene, as given.
     pub sets: Vec<String>,
+    /// `--series-every N`: the directory holds `series/<run>.csv` with a row every N steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series_every: Option<u64>,
     pub mechlab_version: String,
     /// The runs held here: this shard of the scenes.
     pub shard: Shard,
@@ -195,7 +215,10 @@ pub struct SuiteManifest {
 impl StudyManifest for SuiteManifest {
     const FILE: &'static str = SUITE_MANIFEST;
     const COMMAND: &'static str = "suite";
-    const HAS_SERIES: bool = false;
+
+    fn series_every(&self) -> Option<u64> {
+        self.series_every
+    }
 
     fn total_runs(&self) -> usize {
         self.scenes.len()
@@ -241,6 +264,8 @@ impl StudyManifest for SuiteManifest {
             Some("the scene list (file names or contents)")
         } else if self.sets != other.sets {
             Some("the --set overrides")
+        } else if self.series_every != other.series_every {
+            Some("the --series-every setting")
         } else if self.mechlab_version != other.mechlab_version {
             Some("the mechlab version")
         } else {
@@ -257,17 +282,22 @@ impl StudyManifest for SuiteManifest {
     fn name(&self) -> &str {
         &self.name
     }
+
+    fn report_names(&self) -> (Vec<String>, Vec<String>) {
+        let mut classes: Vec<String> = self.scenes.iter().map(|s| s.class.clone()).collect();
+        classes.sort();
+        classes.dedup();
+        (vec!["class".to_string()], classes)
+    }
 }
 
 /// The leading columns of a suite's `results.csv`.
 pub const SUITE_KEYS: [&str; 2] = ["file", "class"];
 
-/// `<command>-<name>`, with `-shard-K-of-N` for a shard, in the working directory;
-/// every character of the name but letters, digits, `-`, `_` and `.` replaced by
-/// `_`, so that no scene name leads out of the working directory.
-fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
-    let safe: String = name
-        .chars()
+/// `name` with every character but letters, digits, `-`, `_` and `.` replaced
+/// by `_`: safe as (part of) a file name, never leading out of a folder.
+pub fn safe_name(name: &str) -> String {
+    name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_.".contains(c) {
                 c
@@ -275,7 +305,13 @@ fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
                 '_'
             }
         })
-        .collect();
+        .collect()
+}
+
+/// `<command>-<name>`, with `-shard-K-of-N` for a shard, in the working directory;
+/// the name made [`safe_name`], so that no scene name leads out of the working directory.
+fn default_dir(command: &str, name: &str, shard: Shard) -> PathBuf {
+    let safe = safe_name(name);
     if shard.is_whole() {
         PathBuf::from(format!("{command}-{safe}"))
     } else {
