@@ -186,9 +186,9 @@ pub fn claims_table(records: &[RunRecord], ablations: &[Ablation]) -> Table {
         .column("paper", Align::Left)
         .column("reproduced when", Align::Left)
         .column("simulated, estimated", Align::Left)
-        .column("verdict", Align::Left)
+        .column_csv("verdict", Align::Left, ["verdict estimated"])
         .column("simulated, measured", Align::Left)
-        .column("verdict", Align::Left)
+        .column_csv("verdict", Align::Left, ["verdict measured"])
         .column("verdict differs in", Align::Left);
     let main = pairs(records);
     let ablated: Vec<(&str, Vec<Pair>)> = ablations
