@@ -10,6 +10,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::oracle::combined;
 use common::{Lcg, mechlab, root, scene, scratch, seven};
 use mechlab::commands::prepare;
 use mechlab::robot::{AnyRobot, JointVector, RobotModel, forward_kinematics, gravity_torques, rotation_from_rpy};
@@ -35,21 +36,6 @@ fn set_up(path: &Path, sets: &[&str]) -> Setup<7> {
 fn refusal(path: &Path, sets: &[&str]) -> (String, String) {
     let e = prepare(path, &overrides(sets)).unwrap_err();
     (e.key, e.reason)
-}
-
-/// Mass, centre of mass and inertia about it of point-like parts (mass, centre,
-/// inertia about the centre), by the parallel-axis theorem.
-fn combined(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let mass: f64 = parts.iter().map(|p| p.0).sum();
-    let com = parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / mass;
-    let inertia = parts
-        .iter()
-        .map(|(m, c, i)| {
-            let r = c - com;
-            i + *m * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
-        })
-        .sum();
-    (mass, com, inertia)
 }
 
 #[test]

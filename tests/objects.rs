@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::oracle::combined;
 use common::{chunks_of, decode_file, mechlab, recording_chunks, root, scratch, setup};
 
 use std::path::{Path, PathBuf};
@@ -38,21 +39,6 @@ fn test_object_scene(test: &str, joint: &str, keys: &str) -> PathBuf {
 fn load(path: &Path, sets: &[&str]) -> Scene {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
     Scene::load(path, &overrides).unwrap()
-}
-
-/// Mass, centre of mass and inertia tensor about it of point-like parts (mass,
-/// world centre of mass, inertia about it in world axes), by the parallel-axis theorem.
-fn combined(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let mass: f64 = parts.iter().map(|p| p.0).sum();
-    let com = parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / mass;
-    let inertia = parts
-        .iter()
-        .map(|(m, c, i)| {
-            let r = c - com;
-            i + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *m
-        })
-        .sum();
-    (mass, com, inertia)
 }
 
 #[test]

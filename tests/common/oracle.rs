@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{DMatrix, DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// One joint on the path from the root link to the tool link.
 struct ChainJoint {
@@ -245,4 +245,19 @@ pub fn trace_header(joints: usize) -> Vec<String> {
     header.extend(fixed.split_whitespace().map(String::from));
     assert_eq!(header.len(), 1 + 4 * joints + 23);
     header
+}
+
+/// Mass, centre of mass and inertia tensor about it of point-like parts (mass,
+/// world centre of mass, inertia about it in world axes), by the parallel-axis theorem.
+pub fn combined(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let mass: f64 = parts.iter().map(|p| p.0).sum();
+    let com = parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / mass;
+    let inertia = parts
+        .iter()
+        .map(|(m, c, i)| {
+            let r = c - com;
+            i + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *m
+        })
+        .sum();
+    (mass, com, inertia)
 }
