@@ -23,6 +23,9 @@ pub enum StrategyKind {
     Hierarchical,
     /// The previous approach, eq. 9-11.
     Conflicting,
+    /// q_v is set from outside (a Python controller); between two settings it
+    /// stays where it was, at the start pose until the first.
+    External,
 }
 
 /// How the tool orientation is regulated (section III.C).
@@ -89,7 +92,7 @@ pub fn build_controller<const N: usize>(
     q0: &JointVector<N>,
 ) -> Box<dyn Controller<N>> {
     match config.kind {
-        StrategyKind::Hold => Box::new(HoldController {
+        StrategyKind::Hold | StrategyKind::External => Box::new(HoldController {
             diagnostics: Diagnostics::new(config.initial_direction.into_inner()),
         }),
         StrategyKind::Hierarchical | StrategyKind::Conflicting => {
@@ -98,7 +101,7 @@ pub fn build_controller<const N: usize>(
     }
 }
 
-/// `hold`: q_v never moves.
+/// `hold` and `external`: the controller never moves q_v.
 #[derive(Clone)]
 struct HoldController {
     diagnostics: Diagnostics,

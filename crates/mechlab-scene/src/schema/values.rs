@@ -204,10 +204,11 @@ impl<'de, T: Named> Deserialize<'de> for Choice<T> {
 }
 
 /// Names of the strategies, as written in scene files.
-pub const STRATEGIES: [(&str, StrategyKind); 3] = [
+pub const STRATEGIES: [(&str, StrategyKind); 4] = [
     ("hierarchical", StrategyKind::Hierarchical),
     ("conflicting", StrategyKind::Conflicting),
     ("hold", StrategyKind::Hold),
+    ("external", StrategyKind::External),
 ];
 
 impl Named for StrategyKind {
