@@ -278,60 +278,21 @@ pub fn trace_format(path: &Path, every: Option<&str>, precision: Option<&str>) -
     Ok(format)
 }
 
+/// Why [`run_with_outputs`] gave no summary.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunFailure {
+    /// An output flag or path was refused before anything ran.
+    Input(InputError),
+    /// An output could not be written in full.
+    Output(InputError),
+}
+
 /// `mechlab run` of a set-up scene: the outputs, the run, the summary.
 fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &AtomicBool) -> Exit {
-    // Check every output before creating any, so that a bad one leaves nothing behind.
-    let rate = args.record_rate.unwrap_or(DEFAULT_RATE_HZ);
-    if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
-        return report_input_error(&InputError::new(path, e.flag(), e.to_string()));
-    }
-    let named = [(&args.trace, "--trace"), (&args.record, "--record")];
-    let outputs: Vec<NamedPath> = named
-        .iter()
-        .filter_map(|(path, name)| path.as_deref().map(|path| NamedPath { path, name }))
-        .collect();
-    let inputs = input_files(setup);
-    let inputs: Vec<NamedPath> = inputs.iter().map(|(path, name)| NamedPath { path, name }).collect();
-    if let Err(e) = check_outputs(&inputs, &outputs) {
-        return report_input_error(&e);
-    }
-    // Outputs are written under temporary names: one that fails leaves no file behind.
-    let mut writers: Vec<Output<N>> = Vec::new();
-    let format = match &args.trace {
-        Some(path) => trace_format(path, args.trace_every.as_deref(), args.trace_precision.as_deref()),
-        None => Ok(TraceFormat::default()),
-    };
-    let format = match format {
-        Ok(format) => format,
-        Err(e) => return report_input_error(&e),
-    };
-    if let Some(path) = &args.trace {
-        match TraceWriter::with_format(path, N, format) {
-            Ok(trace) => writers.push(Output::new(trace, path, "--trace")),
-            Err(e) => return report_input_error(&InputError::new(path, "--trace", format!("cannot create: {e}"))),
-        }
-    }
-    if let Some(path) = &args.record {
-        match Recorder::create(path, setup, rate) {
-            Ok(recorder) => writers.push(Output::new(recorder, path, "--record")),
-            Err(e) => return report_input_error(&InputError::new(path, e.flag(), e.to_string())),
-        }
-    }
-    let mut progress = Progress::new(setup);
-    let mut observers: Vec<&mut dyn Observer<N>> = writers.iter_mut().map(|w| w as &mut dyn Observer<N>).collect();
-    if let Some(p) = progress.as_mut() {
-        observers.push(p);
-    }
-    let result = run(setup, &mut Observers(observers), Some(interrupt));
-    let summary = match result {
+    let summary = match run_with_outputs(setup, args, Some(interrupt)) {
         Ok(summary) => summary,
-        Err(e) => {
-            let error = writers
-                .iter()
-                .find_map(Output::error)
-                .unwrap_or_else(|| InputError::new(&args.scene, "output", format!("cannot write: {e}")));
-            return report_output_error(&error);
-        }
+        Err(RunFailure::Input(e)) => return report_input_error(&e),
+        Err(RunFailure::Output(e)) => return report_output_error(&e),
     };
     if args.json {
         emit(&summary.to_json());
@@ -344,6 +305,57 @@ fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &At
     } else {
         Exit::of_runs(summary.outcome == Outcome::Opened)
     }
+}
+
+/// Runs a set-up scene with the trace and recording `args` ask for (checked before
+/// any is created, written under temporary names): its summary.
+pub fn run_with_outputs<const N: usize>(
+    setup: &Setup<N>,
+    args: &RunArgs,
+    interrupt: Option<&AtomicBool>,
+) -> Result<Summary, RunFailure> {
+    let mut writers = create_outputs(setup, args).map_err(RunFailure::Input)?;
+    let mut progress = Progress::new(setup);
+    let mut observers: Vec<&mut dyn Observer<N>> = writers.iter_mut().map(|w| w as &mut dyn Observer<N>).collect();
+    if let Some(p) = progress.as_mut() {
+        observers.push(p);
+    }
+    run(setup, &mut Observers(observers), interrupt).map_err(|e| {
+        RunFailure::Output(
+            writers
+                .iter()
+                .find_map(Output::error)
+                .unwrap_or_else(|| InputError::new(&args.scene, "output", format!("cannot write: {e}"))),
+        )
+    })
+}
+
+/// The trace and recording `args` ask for, every output checked before any is created.
+fn create_outputs<'a, const N: usize>(setup: &Setup<N>, args: &'a RunArgs) -> Result<Vec<Output<'a, N>>, InputError> {
+    let rate = args.record_rate.unwrap_or(DEFAULT_RATE_HZ);
+    if let (Some(path), Err(e)) = (&args.record, check_rate(rate)) {
+        return Err(InputError::new(path, e.flag(), e.to_string()));
+    }
+    let named = [(&args.trace, "--trace"), (&args.record, "--record")];
+    let outputs: Vec<NamedPath> = named
+        .iter()
+        .filter_map(|(path, name)| path.as_deref().map(|path| NamedPath { path, name }))
+        .collect();
+    let inputs = input_files(setup);
+    let inputs: Vec<NamedPath> = inputs.iter().map(|(path, name)| NamedPath { path, name }).collect();
+    check_outputs(&inputs, &outputs)?;
+    let mut writers: Vec<Output<N>> = Vec::new();
+    if let Some(path) = &args.trace {
+        let format = trace_format(path, args.trace_every.as_deref(), args.trace_precision.as_deref())?;
+        let trace = TraceWriter::with_format(path, N, format)
+            .map_err(|e| InputError::new(path, "--trace", format!("cannot create: {e}")))?;
+        writers.push(Output::new(trace, path, "--trace"));
+    }
+    if let Some(path) = &args.record {
+        let recorder = Recorder::create(path, setup, rate).map_err(|e| InputError::new(path, e.flag(), e.to_string()))?;
+        writers.push(Output::new(recorder, path, "--record"));
+    }
+    Ok(writers)
 }
 
 /// `mechlab check`: validates every scene.

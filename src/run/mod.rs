@@ -177,6 +177,12 @@ impl<'a, const N: usize> Run<'a, N> {
         &self.state.q_v
     }
 
+    /// Sets the q_v the next steps command until set again; only a run whose
+    /// strategy is `external` keeps it (the others move q_v on from there).
+    pub fn set_q_v(&mut self, q_v: JointVector<N>) {
+        self.state.q_v = q_v;
+    }
+
     /// One control step, judged.
     pub fn advance(&mut self) -> Stepped<N> {
         let report = step(&self.model, &mut self.state);

@@ -471,6 +471,18 @@ fn place_scene<const N: usize>(
     None
 }
 
+/// The text of scene `index` that `generate --seed seed` writes with the classes
+/// `kinds` (empty: all) under the name `file`; `None` if no placement works.
+pub fn generated_scene(seed: u64, index: usize, kinds: &[Class], file: &Path) -> Option<String> {
+    let all = Class::ALL;
+    let kinds = if kinds.is_empty() { &all[..] } else { kinds };
+    match robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).ok()? {
+        AnyRobot::Six(r) => place_scene(&r, seed, index, kinds, file),
+        AnyRobot::Seven(r) => place_scene(&r, seed, index, kinds, file),
+    }
+    .map(|placed| placed.text)
+}
+
 /// The classes of `--kind` (none: all), each at most once.
 fn chosen_kinds(out: &Path, kinds: &[Class]) -> Result<Vec<Class>, InputError> {
     if kinds.is_empty() {
