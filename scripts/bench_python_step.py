@@ -63,6 +63,12 @@ def main():
         ratio = best[name] / rust
         bound = f" (at most {limit}x)" if limit else ""
         print(f"  {name:>10}: {best[name] * 1e6:7.1f} us per step, {ratio:.3f}x the Rust step{bound}")
+    sim = mechlab.Simulation(scene)
+    calls = 100_000
+    started = time.perf_counter()
+    for _ in range(calls):
+        sim.opening
+    print(f"  one call from Python into the module (sim.opening): {(time.perf_counter() - started) / calls * 1e6:.2f} us")
     ok = best["step(1)"] <= 2.0 * rust and best["step(1000)"] <= 1.1 * rust and len(steps) == 1
     return 0 if ok else 1
 

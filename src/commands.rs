@@ -352,7 +352,8 @@ fn create_outputs<'a, const N: usize>(setup: &Setup<N>, args: &'a RunArgs) -> Re
         writers.push(Output::new(trace, path, "--trace"));
     }
     if let Some(path) = &args.record {
-        let recorder = Recorder::create(path, setup, rate).map_err(|e| InputError::new(path, e.flag(), e.to_string()))?;
+        let recorder =
+            Recorder::create(path, setup, rate).map_err(|e| InputError::new(path, e.flag(), e.to_string()))?;
         writers.push(Output::new(recorder, path, "--record"));
     }
     Ok(writers)

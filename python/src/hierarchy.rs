@@ -38,7 +38,11 @@ pub fn solve<'py>(
     let (velocity, reports) = match joints {
         6 => solve_six(&levels, settings),
         7 => solve_seven(&levels, settings),
-        n => return Err(PyValueError::new_err(format!("the levels have {n} columns; 6 or 7 joints are supported"))),
+        n => {
+            return Err(PyValueError::new_err(format!(
+                "the levels have {n} columns; 6 or 7 joints are supported"
+            )));
+        }
     }
     .map_err(|e| PyArithmeticError::new_err(e.to_string()))?;
     let result = PyDict::new(py);

@@ -190,6 +190,11 @@ fn to_toml(value: &Bound<'_, PyAny>) -> Result<Value, String> {
         }
         return Ok(Value::Table(table));
     }
-    let kind = value.get_type().name().map_or_else(|_| "?".to_string(), |n| n.to_string());
-    Err(format!("a {kind} is not a TOML value (give a bool, int, float, str, list or dict)"))
+    let kind = value
+        .get_type()
+        .name()
+        .map_or_else(|_| "?".to_string(), |n| n.to_string());
+    Err(format!(
+        "a {kind} is not a TOML value (give a bool, int, float, str, list or dict)"
+    ))
 }

@@ -87,9 +87,7 @@ impl<'a, const N: usize> Stepper<'a, N> {
             Vector::Q => sensed.measured.q.as_slice().to_vec(),
             Vector::Qd => sensed.measured.qd.as_slice().to_vec(),
             Vector::QV => self.run.q_v().as_slice().to_vec(),
-            Vector::Tau => self
-                .last
-                .map_or_else(|| vec![0.0; N], |s| s.tau.as_slice().to_vec()),
+            Vector::Tau => self.last.map_or_else(|| vec![0.0; N], |s| s.tau.as_slice().to_vec()),
             Vector::Tcp => pose(&sensed.tcp),
             Vector::ForceEstimated => v3(sensed.force()),
             Vector::ForceMeasured => v3(state.world.grasp_force()),
