@@ -147,9 +147,14 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
         None => {
             let control_error = tick(state);
             let start = &state.sensed.measured;
-            let command = model
-                .impedance
-                .torque(&model.setup.robot, &start.q, &start.qd, &state.q_v);
+            let robot = &model.setup.robot;
+            // The link poses at q that the sensing evaluated, when it could.
+            let command = match &state.sensed.kinematics {
+                Some(k) => model
+                    .impedance
+                    .torque_at(robot, &k.poses, &start.q, &start.qd, &state.q_v),
+                None => model.impedance.torque(robot, &start.q, &start.qd, &state.q_v),
+            };
             state.world.step(&command.torque);
             let after = Sensed::new(model, &state.world, &state.q_v);
             (command, control_error, std::mem::replace(&mut state.sensed, after))

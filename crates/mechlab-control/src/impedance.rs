@@ -6,7 +6,9 @@
 
 use nalgebra::Vector3;
 
-use mechlab_kinematics::{JointVector, RobotModel, forward_kinematics, gravity_torques, mass_matrix_diagonal};
+use mechlab_kinematics::{
+    JointVector, LinkPoses, RobotModel, forward_kinematics, gravity_torques, mass_matrix_diagonal,
+};
 
 /// The immutable parameters of the impedance.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,11 +43,22 @@ impl<const N: usize> JointImpedance<N> {
         qd: &JointVector<N>,
         q_v: &JointVector<N>,
     ) -> ImpedanceTorque<N> {
-        let poses = forward_kinematics(model, q);
-        let inertia = mass_matrix_diagonal(model, &poses) + self.armature;
+        self.torque_at(model, &forward_kinematics(model, q), q, qd, q_v)
+    }
+
+    /// [`JointImpedance::torque`] with the link poses at q already evaluated.
+    pub fn torque_at(
+        &self,
+        model: &RobotModel<N>,
+        poses: &LinkPoses<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        q_v: &JointVector<N>,
+    ) -> ImpedanceTorque<N> {
+        let inertia = mass_matrix_diagonal(model, poses) + self.armature;
         let damping = (self.stiffness.component_mul(&inertia)).map(f64::sqrt) * (2.0 * self.damping_ratio);
         let raw = self.stiffness.component_mul(&(q_v - q)) - damping.component_mul(qd)
-            + gravity_torques(model, &poses, &self.gravity);
+            + gravity_torques(model, poses, &self.gravity);
         let mut saturated = [false; N];
         let torque = JointVector::from_fn(|i, _| {
             let limit = self.effort_limits[i];

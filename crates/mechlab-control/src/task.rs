@@ -15,7 +15,7 @@ use nalgebra::{Isometry3, SMatrix, SVector, Vector3};
 
 use super::hierarchy::{NumericalFailure, PinvSettings};
 use super::svd::row_svd;
-use mechlab_kinematics::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use mechlab_kinematics::{Jacobian, JointVector, LinkPoses, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
 
 /// The four basic task types of Table I.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -228,6 +228,8 @@ pub struct TaskContext<const N: usize> {
     pub stiffness: JointVector<N>,
     /// Tool pose at q (the physical robot).
     pub tcp: Isometry3<f64>,
+    /// Every link's pose at q.
+    pub poses: LinkPoses<N>,
     /// J(q).
     pub jacobian: Jacobian<N>,
     /// (J(q)^T)^+, the map from joint torques to the tool wrench (eq. 3).
@@ -260,6 +262,7 @@ impl<const N: usize> TaskContext<N> {
             q_v: *q_v,
             stiffness: *stiffness,
             tcp: poses.tcp,
+            poses,
             jacobian,
             jacobian_t_pinv,
             virtual_tcp: virtual_poses.tcp,
