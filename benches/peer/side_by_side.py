@@ -34,6 +34,14 @@ URDF = ROOT / "assets/lwr4/lwr4.urdf"
 TOOL_BODY = "lwr_link_7"
 # The URDF's fixed joint tcp_joint: the tool point in the last link's frame.
 TCP_OFFSET = np.array([0.0, 0.0, 0.12])
+# The work-precision profile: its length [s], how far it moves the tool's set point
+# along the mechanism's axis [m], the time steps compared and the reference step [s],
+# and the sampling period of the errors [s].
+PROFILE_DURATION = 5.0
+PROFILE_AMPLITUDE = 0.1
+PROFILE_DTS = [0.002, 0.001, 0.0005]
+REFERENCE_DT = 0.00005
+SAMPLE = 0.01
 
 
 def mechlab_run(binary, scene, sets):
@@ -92,6 +100,9 @@ def build_model(scene, q0):
         spec.joint(name).actgravcomp = True
         # No limits in the simulated arm: mechlab's joint limits sit far from this motion.
         spec.joint(name).limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    tool_body = next(b for b in spec.bodies if b.name == TOOL_BODY)
+    tool_body.add_site(name="tool", pos=TCP_OFFSET)
+    spec.add_sensor(name="tool", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="tool")
     actuators = [spec.add_actuator(name=f"act_{n}", target=n, trntype=mujoco.mjtTrn.mjTRN_JOINT) for n in arm_joints]
     for act, k in zip(actuators, stiffness):
         act.set_to_position(kp=float(k))
@@ -137,11 +148,161 @@ def time_mujoco(model, data, control, steps):
     return elapsed / steps, final
 
 
+def profile(q0, dq, t, duration):
+    """The set points q_v(t) = q0 + s(t) dq, s(t) = (1 - cos(pi t / T)) / 2 (t clipped to T)."""
+    s = 0.5 * (1.0 - np.cos(np.pi * np.minimum(t, duration) / duration))
+    return q0[None, :] + s[:, None] * dq[None, :]
+
+
+def profile_direction(model, data, axis, amplitude):
+    """The joint displacement that moves the tool point `amplitude` along `axis` at q0 (J^+)."""
+    jac = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jac, None, model.site("tool").id)
+    arm_dof = [model.joint(n).dofadr[0] for n in range(model.njnt) if model.joint(n).name != "slide"]
+    return np.linalg.pinv(jac[:, arm_dof]) @ (amplitude * np.asarray(axis))
+
+
+def mujoco_profile(model, data, initial, q0, dq, duration, dt):
+    """(times, openings, tool positions) every SAMPLE s of the profile at timestep dt from
+    the state `initial`, and the wall seconds per simulated second."""
+    model.opt.timestep = dt
+    steps = round(duration / dt)
+    controls = profile(q0, dq, np.arange(steps) * dt, duration)[None, :, :]
+    started = time.perf_counter()
+    states, sensors = rollout.rollout(model, data, initial[None, :], controls, nstep=steps)
+    wall = time.perf_counter() - started
+    every = round(SAMPLE / dt)
+    rows = np.arange(every - 1, steps, every)  # the state after step k is at t = (k + 1) dt
+    slide = 1 + model.joint("slide").qposadr[0]
+    return (rows + 1) * dt, states[0, rows, slide], sensors[0, rows, 0:3], wall / duration
+
+
+def mechlab_profile(binary, scene, dq, duration, dt):
+    """As mujoco_profile, from mechlab's set_point_profile bench (the scene's start)."""
+    command = [str(binary), str(scene), str(duration), ",".join(repr(float(x)) for x in dq), str(dt)]
+    out = subprocess.run(command, capture_output=True, text=True)
+    if out.returncode != 0:
+        sys.exit(f"set_point_profile failed: {out.stderr}")
+    result = json.loads(out.stdout)
+    rows = [r for r in result["samples"] if r["t"] > 0.5 * SAMPLE]
+    times = np.array([r["t"] for r in rows])
+    return times, np.array([r["opening"] for r in rows]), np.array([r["tool"] for r in rows]), result["wall_s"] / duration
+
+
+def errors(run, reference):
+    """Largest error of the opening and of the tool position against the reference run."""
+    times, opening, tool, _ = run
+    ref_times, ref_opening, ref_tool, _ = reference
+    if len(times) != len(ref_times) or np.abs(times - ref_times).max() > 1e-9:
+        sys.exit("the runs are not sampled at the same times")
+    return np.abs(opening - ref_opening).max(), np.linalg.norm(tool - ref_tool, axis=1).max()
+
+
+def cost_at_error(points, error):
+    """The cost at `error` on a curve of (error, cost) points, log-log interpolated
+    (extrapolated from the nearest two points outside the curve)."""
+    points = sorted(points)
+    logs = np.log([[e, c] for e, c in points])
+    i = int(np.clip(np.searchsorted(logs[:, 0], np.log(error)), 1, len(points) - 1))
+    (e0, c0), (e1, c1) = logs[i - 1], logs[i]
+    return float(np.exp(c0 + (np.log(error) - e0) * (c1 - c0) / (e1 - e0)))
+
+
+def bench_binary():
+    """The set_point_profile bench executable (built if needed)."""
+    out = subprocess.run(
+        ["cargo", "build", "--release", "--bench", "set_point_profile", "--message-format=json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    for line in out.stdout.splitlines():
+        message = json.loads(line)
+        if message.get("executable") and message.get("target", {}).get("name") == "set_point_profile":
+            return message["executable"]
+    sys.exit("no set_point_profile executable")
+
+
+def work_precision(args, scene, model, data, q0):
+    """Both engines follow the same set-point profile at each dt; errors against each
+    engine's own run at REFERENCE_DT, cost per simulated second (medians of alternated rounds)."""
+    mech = scene["mechanism"]
+    initial = np.zeros(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(model, data, initial, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    dq = profile_direction(model, data, mech["axis"], PROFILE_AMPLITUDE)
+    binary = bench_binary()
+    duration = PROFILE_DURATION
+    reference = {
+        "mujoco": mujoco_profile(model, data, initial, q0, dq, duration, REFERENCE_DT),
+        "mechlab": mechlab_profile(binary, args.scene, dq, duration, REFERENCE_DT),
+    }
+    print(
+        f"work-precision: {duration} s profile, tool moved {PROFILE_AMPLITUDE} m along {mech['axis']} at the set points; "
+        f"reference openings at T: {reference['mujoco'][1][-1]:.5f} (MuJoCo), {reference['mechlab'][1][-1]:.5f} (mechlab)"
+    )
+    costs = {(engine, dt): [] for engine in reference for dt in PROFILE_DTS}
+    results = {}
+    for _ in range(args.rounds):
+        for dt in PROFILE_DTS:
+            for engine in reference:
+                if engine == "mujoco":
+                    run = mujoco_profile(model, data, initial, q0, dq, duration, dt)
+                else:
+                    run = mechlab_profile(binary, args.scene, dq, duration, dt)
+                costs[(engine, dt)].append(run[3])
+                results[(engine, dt)] = errors(run, reference[engine])
+    model.opt.timestep = scene.get("sim", {}).get("dt", 0.001)
+    table = {key: (*results[key], statistics.median(c)) for key, c in costs.items()}
+    print("| engine | dt [ms] | max opening error [m] | max tool error [m] | wall s per simulated s |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for (engine, dt), (e_open, e_tool, cost) in sorted(table.items()):
+        print(f"| {engine} | {dt * 1e3:g} | {e_open:.2e} | {e_tool:.2e} | {cost:.4f} |")
+    for dt in PROFILE_DTS:
+        mech_open, mech_tool, mech_cost = table[("mechlab", dt)]
+        mj_cost = table[("mujoco", dt)][2]
+        curve = lambda k: [(v[k], v[2]) for (e, _), v in table.items() if e == "mujoco"]  # noqa: E731
+        print(
+            f"dt {dt * 1e3:g} ms: cost mechlab / MuJoCo at equal dt {mech_cost / mj_cost:.2f}; at equal error "
+            f"(opening) {mech_cost / cost_at_error(curve(0), mech_open):.2f}, "
+            f"(tool) {mech_cost / cost_at_error(curve(1), mech_tool):.2f}"
+        )
+    if args.figure:
+        figure(table, args.figure)
+
+
+def figure(table, path):
+    """Error against cost per simulated second, one panel per measure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for k, (axis, title) in enumerate(zip(axes, ["opening", "tool position"])):
+        for engine, marker in [("mujoco", "s"), ("mechlab", "o")]:
+            points = sorted((dt, v) for (e, dt), v in table.items() if e == engine)
+            axis.loglog([v[2] for _, v in points], [v[k] for _, v in points], marker=marker, label=engine)
+            for dt, v in points:
+                axis.annotate(f"{dt * 1e3:g} ms", (v[2], v[k]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        axis.set_xlabel("wall seconds per simulated second")
+        axis.set_ylabel(f"largest {title} error [m] vs dt = {REFERENCE_DT * 1e3:g} ms")
+        axis.set_title(title)
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", default=ROOT / "scenes/drawer_vertical.toml", type=pathlib.Path)
     parser.add_argument("--mechlab", default=ROOT / "target/release/mechlab", type=pathlib.Path)
     parser.add_argument("--rounds", default=5, type=int)
+    parser.add_argument("--skip-step", action="store_true", help="only the work-precision comparison")
+    parser.add_argument("--skip-work-precision", action="store_true", help="only the per-step timing")
+    parser.add_argument("--figure", type=pathlib.Path, help="PNG of the work-precision comparison")
     args = parser.parse_args()
 
     scene = tomllib.loads(args.scene.read_text())
@@ -149,6 +310,11 @@ def main():
     probe = mechlab_run(args.mechlab, args.scene, [])
     model, data, control = build_model(scene, probe["q0"])
     steps = probe["steps"]
+
+    if not args.skip_work_precision:
+        work_precision(args, scene, model, data, np.array(probe["q0"]))
+    if args.skip_step:
+        return
 
     # A check that the two hold the drawer alike: opening after 1 s of hold.
     _, final = time_mujoco(model, data, control, 1000)
