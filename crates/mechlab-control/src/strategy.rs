@@ -69,6 +69,10 @@ pub struct StrategyConfig<const N: usize> {
     pub estimator: EstimatorKind,
     /// Initial (or fixed) estimate of the constraint tangent.
     pub initial_direction: Unit<Vector3<f64>>,
+    /// The tool's orientation goal relative to its orientation at the grasp, in the
+    /// tool frame (identity: none): both strategies regulate the frame
+    /// `rotation * goal_offset^-1` as if it were the tool's.
+    pub goal_offset: UnitQuaternion<f64>,
     /// Singular values of the force estimate's (J^T)^+ and the conflicting strategy's J^+.
     pub pinv: PinvSettings,
     /// Singular values of the hierarchy's levels (hierarchical strategy): damped from a
@@ -233,7 +237,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
 
     /// The orientation error sigma~ of eq. 11 for the configured goal, world frame.
     fn orientation_error(&self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Vector3<f64> {
-        let rotation = ctx.virtual_tcp.rotation;
+        let rotation = regulated(&ctx.virtual_tcp.rotation, &self.config.goal_offset);
         let (x_ee, z_ee) = (rotation * Vector3::x(), rotation * Vector3::z());
         match self.config.orientation {
             OrientationMode::Hold => (self.initial_rotation * rotation.inverse()).scaled_axis(),
@@ -330,6 +334,12 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
     }
 }
 
+/// The frame whose orientation goal is the grasp's: `rotation` with the goal
+/// offset undone, `rotation * goal_offset^-1`.
+pub fn regulated(rotation: &UnitQuaternion<f64>, goal_offset: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    rotation * goal_offset.inverse()
+}
+
 /// Orientation whose rotation about z_ee is the start's: the start orientation
 /// carried along by the smallest rotation that takes its z axis onto `z`.
 pub fn twist_reference(initial: &UnitQuaternion<f64>, z: &Vector3<f64>) -> UnitQuaternion<f64> {
@@ -345,14 +355,15 @@ fn push_orientation<const N: usize>(
     d: &Vector3<f64>,
 ) -> Result<(), ControlError> {
     let ctx = stack.ctx;
-    let rotation = ctx.virtual_tcp.rotation;
+    let rotation = regulated(&ctx.virtual_tcp.rotation, &cfg.goal_offset);
     let (x_ee, y_ee, z_ee) = (
         rotation * Vector3::x(),
         rotation * Vector3::y(),
         rotation * Vector3::z(),
     );
     let gain = cfg.orientation_gain;
-    let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r);
+    // A goal of the regulated frame, as the goal of the tool frame the task compares it with.
+    let at = |r: UnitQuaternion<f64>| Isometry3::from_parts(ctx.virtual_tcp.translation, r * cfg.goal_offset);
     if cfg.orientation == OrientationMode::Comply {
         // sigma_2d = 0 for the moment, with Lambda_2 = 1 / Delta T as for task 1.
         let goal = Goal::Value(Vector6::zeros());

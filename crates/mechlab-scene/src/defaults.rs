@@ -119,6 +119,10 @@ pub const MIN_TRAVEL: f64 = 1e-3;
 pub const MAX_SLIP_FRICTION: f64 = 10.0;
 /// How far `grasp.slip.axis` may tilt out of the plane across `grasp.approach` [deg].
 pub const MAX_SLIP_AXIS_TILT_DEG: f64 = 1.0;
+/// `grasp.misalignment` at most, either sign [deg].
+pub const MAX_MISALIGNMENT_DEG: f64 = 45.0;
+/// `grasp.misalignment_axis`: tool-frame y.
+pub const DEFAULT_MISALIGNMENT_AXIS: [f64; 3] = [0.0, 1.0, 0.0];
 /// `controller.joint_limit_margin` at most [rad].
 pub const MAX_JOINT_LIMIT_MARGIN: f64 = 0.5;
 /// `controller.blocked_lift_mass` at most [kg]: far beyond what the arm can lift.

@@ -13,7 +13,7 @@ mod validate;
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix3, Unit, Vector3};
+use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
 use toml::{Table, Value};
 
 pub use defaults::*;
@@ -235,8 +235,19 @@ pub struct Grasp {
     pub kind: GraspKind,
     /// World direction of the tool z axis at the start.
     pub approach: Unit<Vector3<f64>>,
+    /// Offset of the tool's orientation goal from its orientation at the grasp [deg].
+    pub misalignment: f64,
+    /// Tool-frame axis of that offset.
+    pub misalignment_axis: Unit<Vector3<f64>>,
     /// Present: the grasp can slip along the handle.
     pub slip: Option<GraspSlip>,
+}
+
+impl Grasp {
+    /// The tool's orientation goal relative to its orientation at the grasp, tool frame.
+    pub fn goal_offset(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&self.misalignment_axis, self.misalignment.to_radians())
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -103,6 +103,8 @@ pub const KEYS: &[KeyDoc] = &[
     kinded("grasp.angular_stiffness", COMPLIANT, Required),
     kinded("grasp.linear_damping", COMPLIANT, Number(DEFAULT_GRASP_DAMPING_TIME)),
     kinded("grasp.angular_damping", COMPLIANT, Number(DEFAULT_GRASP_DAMPING_TIME)),
+    key("grasp.misalignment", Number(0.0)),
+    key("grasp.misalignment_axis", Vector(DEFAULT_MISALIGNMENT_AXIS)),
     key("grasp.slip", Described),
     key("grasp.slip.normal_force", Number(DEFAULT_NORMAL_FORCE)),
     key("grasp.slip.friction", Number(DEFAULT_SLIP_FRICTION)),

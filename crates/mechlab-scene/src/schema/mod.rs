@@ -198,6 +198,8 @@ pub enum GraspFile {
 #[serde(deny_unknown_fields)]
 pub struct RigidGrasp {
     pub approach: Option<Vec3>,
+    pub misalignment: Option<Number>,
+    pub misalignment_axis: Option<Vec3>,
     pub slip: Option<SlipFile>,
 }
 
@@ -209,6 +211,8 @@ pub struct CompliantGrasp {
     pub angular_stiffness: Required<Number>,
     pub linear_damping: Option<Number>,
     pub angular_damping: Option<Number>,
+    pub misalignment: Option<Number>,
+    pub misalignment_axis: Option<Vec3>,
     pub slip: Option<SlipFile>,
 }
 

@@ -114,6 +114,7 @@ fn strategy_config<const N: usize>(setup: &Setup<N>) -> StrategyConfig<N> {
         nullspace_gain: c.nullspace_gain,
         estimator: c.estimator,
         initial_direction: c.direction,
+        goal_offset: setup.scene.grasp.goal_offset(),
         pinv: Default::default(),
         level_pinv: LEVEL_PINV,
         joint_limits: JointLimitSettings {

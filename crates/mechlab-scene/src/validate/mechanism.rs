@@ -392,8 +392,8 @@ fn read_latch(s: &At, f: LatchFile, range: [f64; 2]) -> Result<Latch, InputError
 
 /// The `[grasp]` table; its approach defaults to minus the handle's opening direction.
 pub(super) fn grasp(s: &At, f: GraspFile, mechanism: &Mechanism) -> Result<Grasp, InputError> {
-    let (kind, approach, slip) = match f {
-        GraspFile::Rigid(r) => (GraspKind::Rigid, r.approach, r.slip),
+    let (kind, approach, slip, misalignment) = match f {
+        GraspFile::Rigid(r) => (GraspKind::Rigid, r.approach, r.slip, (r.misalignment, r.misalignment_axis)),
         GraspFile::Compliant(c) => {
             let stiffness = |key: &str, x: Required<Number>| {
                 let k = x.0.map(|x| s.positive(key, x)).transpose()?;
@@ -416,13 +416,24 @@ pub(super) fn grasp(s: &At, f: GraspFile, mechanism: &Mechanism) -> Result<Grasp
                 linear_damping: linear_damping.unwrap_or(DEFAULT_GRASP_DAMPING_TIME * linear_stiffness),
                 angular_damping: angular_damping.unwrap_or(DEFAULT_GRASP_DAMPING_TIME * angular_stiffness),
             };
-            (kind, c.approach, c.slip)
+            (kind, c.approach, c.slip, (c.misalignment, c.misalignment_axis))
         }
     };
     let approach = or(approach, -mechanism.tangent_at(0.0), |a| s.direction("approach", a))?;
     let at_slip = At::new(s.file, "grasp.slip");
     let slip = slip.map(|f| read_slip(&at_slip, f, &approach)).transpose()?;
-    Ok(Grasp { kind, approach, slip })
+    let (angle, axis) = misalignment;
+    let bound = (-MAX_MISALIGNMENT_DEG, MAX_MISALIGNMENT_DEG);
+    let misalignment = or(angle, 0.0, |x| s.within("misalignment", x, bound, " deg"))?;
+    let default_axis = Unit::new_normalize(Vector3::from(DEFAULT_MISALIGNMENT_AXIS));
+    let misalignment_axis = or(axis, default_axis, |a| s.direction("misalignment_axis", a))?;
+    Ok(Grasp {
+        kind,
+        approach,
+        misalignment,
+        misalignment_axis,
+        slip,
+    })
 }
 
 /// The `[grasp.slip]` table of a grasp whose tool z axis starts along `approach`.
