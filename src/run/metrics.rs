@@ -3,7 +3,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{Event, StepSample};
-use crate::control::strategy::{OrientationMode, twist_reference};
+use crate::control::strategy::{OrientationMode, regulated, twist_reference};
 
 /// Longest moving-average window in steps (0.01 s at the smallest dt of 0.0001 s).
 const MAX_WINDOW: usize = 100;
@@ -41,11 +41,12 @@ impl MovingAverage {
 }
 
 /// Sums of the squared f_perp, estimated and measured, over the steps where both are finite
-/// (all but a diverging last one).
+/// (all but a diverging last one), and of the sensed one where it is finite.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PerpendicularForce {
     sum_sq_est: f64,
     sum_sq_meas: f64,
+    sum_sq_sensed: f64,
 }
 
 impl PerpendicularForce {
@@ -54,11 +55,60 @@ impl PerpendicularForce {
             self.sum_sq_est += s.f_perp_est.powi(2);
             self.sum_sq_meas += s.f_perp_meas.powi(2);
         }
+        if s.f_perp_sensed.is_finite() {
+            self.sum_sq_sensed += s.f_perp_sensed.powi(2);
+        }
     }
 
     /// RMS (estimated, measured) over `steps` steps.
     pub fn rms(&self, steps: f64) -> (f64, f64) {
         ((self.sum_sq_est / steps).sqrt(), (self.sum_sq_meas / steps).sqrt())
+    }
+
+    /// RMS of the sensed f_perp over `steps` steps.
+    pub fn rms_sensed(&self, steps: f64) -> f64 {
+        (self.sum_sq_sensed / steps).sqrt()
+    }
+}
+
+/// The moment on the handle: the sum of its squared magnitude, and its peak over
+/// the same moving window as the grasp force's.
+#[derive(Clone, Copy, Debug)]
+pub struct HandleMoment {
+    window: MovingAverage,
+    sum_sq: f64,
+    peak: f64,
+}
+
+impl HandleMoment {
+    /// A window of `steps` steps.
+    pub fn new(steps: usize) -> Self {
+        HandleMoment {
+            window: MovingAverage::new(steps),
+            sum_sq: 0.0,
+            peak: 0.0,
+        }
+    }
+
+    pub fn observe<const N: usize>(&mut self, s: &StepSample<N>) {
+        let moment = s.handle_moment.norm();
+        if moment.is_finite() {
+            self.sum_sq += moment * moment;
+        }
+        let windowed = self.window.push(&s.handle_moment).norm();
+        if windowed.is_finite() {
+            self.peak = self.peak.max(windowed);
+        }
+    }
+
+    /// RMS over `steps` steps [N m].
+    pub fn rms(&self, steps: f64) -> f64 {
+        (self.sum_sq / steps).sqrt()
+    }
+
+    /// The largest finite windowed moment [N m].
+    pub fn peak(&self) -> f64 {
+        self.peak
     }
 }
 
@@ -88,34 +138,45 @@ pub fn orientation_error(
     })
 }
 
-/// The sum over steps of the squared [`orientation_error`].
+/// The sums over steps of the squared [`orientation_error`] of the tool and of
+/// x_v, against the goal turned by the grasp's misalignment `goal_offset`.
 #[derive(Clone, Copy, Debug)]
 pub struct OrientationAccuracy {
     mode: OrientationMode,
     initial: UnitQuaternion<f64>,
+    goal_offset: UnitQuaternion<f64>,
     sum_sq: f64,
+    sum_sq_virtual: f64,
 }
 
 impl OrientationAccuracy {
-    pub fn new(mode: OrientationMode, initial: UnitQuaternion<f64>) -> Self {
+    pub fn new(mode: OrientationMode, initial: UnitQuaternion<f64>, goal_offset: UnitQuaternion<f64>) -> Self {
         OrientationAccuracy {
             mode,
             initial,
+            goal_offset,
             sum_sq: 0.0,
+            sum_sq_virtual: 0.0,
         }
     }
 
     pub fn observe<const N: usize>(&mut self, s: &StepSample<N>) {
-        if let Some(error) = orientation_error(self.mode, &self.initial, &s.tcp.rotation, &s.d)
-            && error.is_finite()
-        {
-            self.sum_sq += error * error;
+        let error = |rotation: &UnitQuaternion<f64>| {
+            let frame = regulated(rotation, &self.goal_offset);
+            orientation_error(self.mode, &self.initial, &frame, &s.d).filter(|e| e.is_finite())
+        };
+        if let Some(e) = error(&s.tcp.rotation) {
+            self.sum_sq += e * e;
+        }
+        if let Some(e) = error(&s.virtual_tcp.rotation) {
+            self.sum_sq_virtual += e * e;
         }
     }
 
-    /// RMS over `steps` steps; `None` without a goal.
-    pub fn rms(&self, steps: f64) -> Option<f64> {
-        (self.mode != OrientationMode::Comply).then(|| (self.sum_sq / steps).sqrt())
+    /// RMS of the tool's and of x_v's error over `steps` steps; `None` without a goal.
+    pub fn rms(&self, steps: f64) -> Option<(f64, f64)> {
+        (self.mode != OrientationMode::Comply)
+            .then(|| ((self.sum_sq / steps).sqrt(), (self.sum_sq_virtual / steps).sqrt()))
     }
 }
 

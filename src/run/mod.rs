@@ -21,7 +21,7 @@ pub use sample::{StepSample, perpendicular};
 pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
-use metrics::{GraspForce, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
+use metrics::{GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
 use stop::{Judged, rules};
 
 use crate::control::Controller;
@@ -36,6 +36,7 @@ pub struct Monitors<const N: usize> {
     perpendicular: PerpendicularForce,
     orientation: OrientationAccuracy,
     grasp: GraspForce,
+    moment: HandleMoment,
     saturation: Saturation<N>,
     latch: LatchRelease,
 }
@@ -45,8 +46,13 @@ impl<const N: usize> Monitors<N> {
         let scene = &model.setup.scene;
         Monitors {
             perpendicular: PerpendicularForce::default(),
-            orientation: OrientationAccuracy::new(scene.controller.orientation, model.initial_rotation),
+            orientation: OrientationAccuracy::new(
+                scene.controller.orientation,
+                model.initial_rotation,
+                model.strategy.goal_offset,
+            ),
             grasp: GraspForce::new(model.force_window),
+            moment: HandleMoment::new(model.force_window),
             saturation: Saturation::default(),
             latch: LatchRelease::new(scene.mechanism.latch.map(|l| l.engage)),
         }
@@ -64,6 +70,7 @@ impl<const N: usize> Monitors<N> {
         self.perpendicular.observe(sample);
         self.orientation.observe(sample);
         self.grasp.observe(sample);
+        self.moment.observe(sample);
         self.saturation.observe(&report.saturated);
         let event = self.latch.observe(state.sensed.mechanism.position);
         let judged = Judged {
@@ -89,6 +96,7 @@ impl<const N: usize> Monitors<N> {
         let steps = state.steps.max(1) as f64;
         let sim_time = state.time(model.dt);
         let (rms_est, rms_meas) = self.perpendicular.rms(steps);
+        let orientation = self.orientation.rms(steps);
         Summary {
             scene: scene.name.clone(),
             strategy: scene.controller.strategy,
@@ -102,7 +110,11 @@ impl<const N: usize> Monitors<N> {
             rms_f_perp_measured: rms_meas,
             peak_force_measured: self.grasp.peak(),
             wall_time_s: wall,
-            rms_orientation_error: self.orientation.rms(steps),
+            rms_orientation_error: orientation.map(|o| o.0),
+            rms_f_perp_sensed: self.perpendicular.rms_sensed(steps),
+            rms_handle_moment: self.moment.rms(steps),
+            peak_handle_moment: self.moment.peak(),
+            rms_orientation_error_virtual: orientation.map(|o| o.1),
             q0: model.setup.q0.iter().copied().collect(),
         }
     }

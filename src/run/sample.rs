@@ -18,11 +18,18 @@ pub struct StepSample<const N: usize> {
     /// Commanded joint torque including gravity compensation.
     pub tau: JointVector<N>,
     pub tcp: Isometry3<f64>,
+    /// Virtual tool pose x_v at the q_v commanded over the step.
+    pub virtual_tcp: Isometry3<f64>,
     /// (J^T)^+ K (q_v - q), translational part (what the robot estimates), from
     /// what it senses at the end of the step: q and J there, q_v commanded over it.
     pub f_est: Vector3<f64>,
     /// Force on the handle from the grasp constraint over this step (ground truth).
     pub f_meas: Vector3<f64>,
+    /// (J^T)^+ (K (q_v - q) - D qd), translational part, at the step's start with
+    /// the q_v commanded over it: the force the LWR's joint torque sensors show.
+    pub f_sensed: Vector3<f64>,
+    /// Moment on the handle about the grasp point over this step (ground truth) [N m].
+    pub handle_moment: Vector3<f64>,
     /// Current tangent estimate d.
     pub d: Vector3<f64>,
     /// True constraint tangent.
@@ -31,6 +38,7 @@ pub struct StepSample<const N: usize> {
     pub mech_vel: f64,
     pub f_perp_est: f64,
     pub f_perp_meas: f64,
+    pub f_perp_sensed: f64,
     pub diagnostics: Diagnostics,
 }
 

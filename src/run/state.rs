@@ -158,6 +158,7 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
             let idle = ImpedanceTorque {
                 torque: JointVector::zeros(),
                 saturated: [false; N],
+                spring_damper: JointVector::repeat(f64::NAN),
             };
             (idle, None, state.sensed.clone())
         }
@@ -167,6 +168,13 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
     let f_est = match unusable {
         None => state.sensed.force(),
         Some(_) => Vector3::repeat(f64::NAN),
+    };
+    let f_sensed = start.kinematics.as_ref().map_or(Vector3::repeat(f64::NAN), |k| {
+        (k.jacobian_t_pinv * command.spring_damper).fixed_rows::<3>(0).into_owned()
+    });
+    let virtual_tcp = match &state.sensed.kinematics {
+        Some(k) => k.virtual_tcp,
+        None => forward_kinematics(&model.setup.robot, &state.q_v).tcp,
     };
     let diagnostics = *state.controller.diagnostics();
     let before = start.mechanism;
@@ -178,14 +186,18 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
         qd: start.measured.qd,
         tau: command.torque,
         tcp: start.tcp,
+        virtual_tcp,
         f_est,
         f_meas,
+        f_sensed,
+        handle_moment: state.world.grasp_moment(),
         d: diagnostics.direction,
         tangent: before.tangent,
         mech_pos: before.position,
         mech_vel: before.velocity,
         f_perp_est: perpendicular(&f_est, &before.tangent),
         f_perp_meas: perpendicular(&f_meas, &before.tangent),
+        f_perp_sensed: perpendicular(&f_sensed, &before.tangent),
         diagnostics,
     };
     StepReport {

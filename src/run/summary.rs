@@ -64,6 +64,14 @@ pub struct Summary {
     /// actual orientation [rad] (see [`orientation_error`](super::orientation_error));
     /// `None` without a goal (`controller.orientation = "comply"`).
     pub rms_orientation_error: Option<f64>,
+    /// RMS f_perp of the joint-torque channel (J^T)^+ (K (q_v - q) - D qd) [N].
+    pub rms_f_perp_sensed: f64,
+    /// RMS and peak (over the grasp force's window) of the moment the robot
+    /// exerts on the handle about the grasp point (measured) [N m].
+    pub rms_handle_moment: f64,
+    pub peak_handle_moment: f64,
+    /// As `rms_orientation_error`, of the virtual tool x_v (what both strategies regulate) [rad].
+    pub rms_orientation_error_virtual: Option<f64>,
     /// The start configuration used, one angle per joint. Not a CSV column (a
     /// list); [`Summary::to_json`] writes it last.
     #[serde(skip)]

@@ -142,6 +142,9 @@ mod tests {
             orientation_gain: None,
             rms_f_perp_sensed: None,
             final_speed: None,
+            rms_handle_moment: None,
+            peak_handle_moment: None,
+            rms_orientation_error_virtual: None,
         }
     }
 

@@ -30,6 +30,9 @@ pub struct ImpedanceTorque<const N: usize> {
     pub torque: JointVector<N>,
     /// Which joints were clamped.
     pub saturated: [bool; N],
+    /// K (q_v - q) - D qd: the torque less gravity compensation, before clamping
+    /// (what the LWR's joint torque sensors see of the impedance).
+    pub spring_damper: JointVector<N>,
 }
 
 impl<const N: usize> JointImpedance<N> {
@@ -44,14 +47,18 @@ impl<const N: usize> JointImpedance<N> {
         let poses = forward_kinematics(model, q);
         let inertia = mass_matrix_diagonal(model, &poses) + self.armature;
         let damping = (self.stiffness.component_mul(&inertia)).map(f64::sqrt) * (2.0 * self.damping_ratio);
-        let raw = self.stiffness.component_mul(&(q_v - q)) - damping.component_mul(qd)
-            + gravity_torques(model, &poses, &self.gravity);
+        let spring_damper = self.stiffness.component_mul(&(q_v - q)) - damping.component_mul(qd);
+        let raw = spring_damper + gravity_torques(model, &poses, &self.gravity);
         let mut saturated = [false; N];
         let torque = JointVector::from_fn(|i, _| {
             let limit = self.effort_limits[i];
             saturated[i] = raw[i].abs() > limit;
             raw[i].clamp(-limit, limit)
         });
-        ImpedanceTorque { torque, saturated }
+        ImpedanceTorque {
+            torque,
+            saturated,
+            spring_damper,
+        }
     }
 }

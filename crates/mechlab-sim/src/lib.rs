@@ -460,6 +460,18 @@ impl<const N: usize> World<N> {
     /// over the last solver substep: a locked axis's in the joint's impulses, a
     /// free one's in its motor (the springs of a compliant grasp, a slipping grasp's friction).
     pub fn grasp_force(&self) -> Vector3<f64> {
+        self.grasp_impulse_rate(0)
+    }
+
+    /// Moment the robot exerted on the handle during the last step, about the grasp
+    /// point (ground truth), from the joint's angular impulses as [`World::grasp_force`].
+    pub fn grasp_moment(&self) -> Vector3<f64> {
+        self.grasp_impulse_rate(3)
+    }
+
+    /// The grasp joint's impulses along its frame-1 axes `first..first + 3` over the
+    /// last solver substep, as the world-frame rate the robot exerts on the handle.
+    fn grasp_impulse_rate(&self, first: usize) -> Vector3<f64> {
         let Some(joint) = self.physics.impulse_joints.get(self.grasp) else {
             return Vector3::zeros();
         };
@@ -471,7 +483,7 @@ impl<const N: usize> World<N> {
                 joint.data.motors[i].impulse
             }
         };
-        let impulse = RVector::new(along(0), along(1), along(2));
+        let impulse = RVector::new(along(first), along(first + 1), along(first + 2));
         let tool = self.physics.bodies[self.links[N - 1]].position();
         let frame1 = tool.rotation * joint.data.local_frame1.rotation;
         let substep = self.dt / self.physics.integration_parameters.num_solver_iterations as f64;

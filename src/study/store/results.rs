@@ -201,6 +201,14 @@ pub struct RunRecord {
     /// Speed along d over the last 2 s [m/s], in results that have it.
     #[serde(default)]
     pub final_speed: Option<f64>,
+    /// RMS and peak moment on the handle [N m], in results that have them.
+    #[serde(default)]
+    pub rms_handle_moment: Option<f64>,
+    #[serde(default)]
+    pub peak_handle_moment: Option<f64>,
+    /// RMS orientation error of x_v [rad], in results that have it.
+    #[serde(default)]
+    pub rms_orientation_error_virtual: Option<f64>,
 }
 
 /// `results.csv`: the leading keys, the `--json` fields, then the [`RunFacts`].
