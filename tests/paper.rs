@@ -5,14 +5,26 @@ mod common;
 
 use common::oracle::UrdfArm;
 use common::setup;
-use mechlab::run::{NoObserver, Run, Stepped, Summary, run};
+use mechlab::run::{Run, Stepped};
 use mechlab::scene::{Scene, sweep_overrides};
 use nalgebra::Vector3;
 
-/// The `--set` arguments of the fair sweep's `matched` entry at (K, kappa) of the
-/// paper: the hierarchy's run and the conflicting run paired with it.
+/// The paper scene with the speed-matched comparison's `[sweep]`
+/// (docs/paper/matched.toml) instead of its own, as docs/paper/reproduce.sh builds it.
+fn matched_scene() -> Scene {
+    let text = std::fs::read_to_string(common::scene("paper_drawer.toml")).unwrap();
+    let matched = std::fs::read_to_string(common::root().join("docs/paper/matched.toml")).unwrap();
+    let sweep = |t: &str| t.find("\n[sweep]").map(|i| i + 1).expect("a [sweep] table");
+    let combined = format!("{}{}", &text[..sweep(&text)], &matched[sweep(&matched)..]);
+    let path = common::scratch("matched_scene").join("paper_drawer_matched.toml");
+    std::fs::write(&path, combined).unwrap();
+    Scene::load(&path, &[]).unwrap()
+}
+
+/// The `--set` arguments of the speed-matched sweep's `matched` entry at (K, kappa)
+/// of the paper: the hierarchy's run and the conflicting run paired with it.
 fn matched_pair(k: f64, kappa: f64) -> [Vec<String>; 2] {
-    let scene = Scene::load(&common::scene("paper_drawer.toml"), &[]).unwrap();
+    let scene = matched_scene();
     let (key, values) = scene
         .sweep
         .iter()
@@ -50,19 +62,32 @@ fn matched_pair(k: f64, kappa: f64) -> [Vec<String>; 2] {
     [runs[at].clone(), next]
 }
 
-fn summary(sets: &[String]) -> Summary {
+/// The time from the drawer's first millimetre to the opening [s].
+fn time_in_motion(sets: &[String]) -> f64 {
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-    run(&setup("paper_drawer.toml", &sets), &mut NoObserver, None).unwrap()
+    let s = setup("paper_drawer.toml", &sets);
+    let mut run = Run::new(&s);
+    let mut start = None;
+    loop {
+        let Stepped { sample, end, .. } = run.advance();
+        if sample.mech_pos >= 0.001 {
+            start.get_or_insert(sample.t);
+        }
+        if let Some((outcome, event)) = end {
+            assert_eq!(outcome, mechlab::run::Outcome::Opened, "{event}");
+            return sample.t - start.expect("moved");
+        }
+    }
 }
 
-/// The fair sweep's pairs open in the same time: within the 10 % the report calls
-/// matched (the calibration aims at 3 %). K = 40, kappa = 15: the fastest pair.
+/// The speed-matched pairs move at the same speed: their times in motion (from
+/// the first millimetre to the opening) are within 10 % (the calibration aims at
+/// 3 %). K = 40, kappa = 15: the fastest pair.
 #[test]
-fn matched_speed_runs_open_within_ten_percent_of_each_other() {
+fn matched_speed_runs_move_for_the_same_time_within_ten_percent() {
     let [hierarchical, conflicting] = matched_pair(40.0, 15.0);
-    let (h, c) = (summary(&hierarchical), summary(&conflicting));
-    let (t_h, t_c) = (h.time_to_open.expect("opened"), c.time_to_open.expect("opened"));
-    println!("time to open: hierarchical {t_h} s, conflicting {t_c} s ({conflicting:?})");
+    let (t_h, t_c) = (time_in_motion(&hierarchical), time_in_motion(&conflicting));
+    println!("time in motion: hierarchical {t_h} s, conflicting {t_c} s ({conflicting:?})");
     assert!((t_c - t_h).abs() < 0.10 * t_h, "{t_c} s against {t_h} s");
 }
 

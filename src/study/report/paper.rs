@@ -22,7 +22,7 @@ pub fn is_paper_study(records: &[RunRecord]) -> bool {
 
 /// Appends the paper's sections; a figure the sweep lacks the runs for is a note.
 pub fn paper_sections(doc: &mut Document, dir: &SweepDir, ablations: &[Ablation]) -> Result<(), NotDrawn> {
-    doc.text("## The paper's claims at matched speed\n\n");
+    doc.text("## The paper's claims\n\n");
     doc.table(PAPER_TABLES[0], claims_table(&dir.records, ablations));
     doc.text(
         "Each claim is checked on the matched pairs (see below) for the estimated force (what the robot sees) and \
@@ -31,7 +31,7 @@ pub fn paper_sections(doc: &mut Document, dir: &SweepDir, ablations: &[Ablation]
          which a verdict differs from this sweep's.\n\n",
     );
     if !ablations.is_empty() {
-        doc.text("## Ablation: one thing changed at a time\n\n");
+        doc.text("## Factors and ablations: one thing changed at a time\n\n");
         doc.table(PAPER_TABLES[1], ablation_table(&dir.records, ablations));
         doc.text(
             "Each cell: the claim's key figure for the estimated and the measured force, and whether that \
@@ -46,9 +46,11 @@ pub fn paper_sections(doc: &mut Document, dir: &SweepDir, ablations: &[Ablation]
          Runs: conflicting + hierarchical.\n\n",
     );
     doc.text(format!(
-        "## Both strategies at matched speed\n\nMatching rule: at each estimator and K, the hierarchy's runs and the \
+        "## Both strategies pair by pair\n\nMatching rule: at each estimator and K, the hierarchy's runs and the \
          conflicting strategy's pair up in order of κ; a pair is matched when the times to open differ by at most \
-         {MATCHED_TIME_PERCENT} %. Per speed: RMS x time to open / travel.\n\n"
+         {MATCHED_TIME_PERCENT} %. Per speed: RMS x time to open / travel. Orientation errors: RMS of the tool's and of x_v's \
+         (what both strategies regulate); sensed: (J^T)^+ (K (q_v - q) - D qd), the joint torque sensors' channel; \
+         handle moment: RMS of the moment the robot exerts on the handle at the grasp (measured).\n\n"
     ));
     let (table, verdicts) = pairs_table(&dir.records);
     doc.table(PAPER_TABLES[3], table);

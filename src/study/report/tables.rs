@@ -119,8 +119,11 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
         .column("time to open hier. / confl. [s]", Align::Right)
         .column("time mismatch", Align::Right)
         .column("orientation error hier. / confl. [deg]", Align::Right)
+        .column("x_v orientation error hier. / confl. [deg]", Align::Right)
         .column("est. hier. / confl. [N]", Align::Right)
         .column("meas. hier. / confl. [N]", Align::Right)
+        .column("sensed hier. / confl. [N]", Align::Right)
+        .column("handle moment hier. / confl. [N m]", Align::Right)
         .column("meas. per speed hier. / confl. [N s/m]", Align::Right);
     let mut verdicts = Vec::new();
     for estimator in estimators(records) {
@@ -146,6 +149,11 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
                 ),
                 format!(
                     "{} / {}",
+                    degrees(h.rms_orientation_error_virtual),
+                    degrees(c.rms_orientation_error_virtual)
+                ),
+                format!(
+                    "{} / {}",
                     newtons(Some(h.rms_f_perp_estimated)),
                     newtons(Some(c.rms_f_perp_estimated))
                 ),
@@ -154,6 +162,8 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
                     newtons(Some(h.rms_f_perp_measured)),
                     newtons(Some(c.rms_f_perp_measured))
                 ),
+                format!("{} / {}", newtons(h.rms_f_perp_sensed), newtons(c.rms_f_perp_sensed)),
+                format!("{} / {}", newtons(h.rms_handle_moment), newtons(c.rms_handle_moment)),
                 format!("{ph:.1} / {pc:.1}"),
             ]);
         }
