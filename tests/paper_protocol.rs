@@ -84,7 +84,13 @@ fn orientation_errors(s: &Setup<7>, seconds: f64) -> (Vec<(f64, f64)>, UnitQuate
 /// from 70 % of its first value to 70 % x e^-1 of it.
 fn time_constant(series: &[f64], dt: f64) -> f64 {
     let first = series[0];
-    let at = |level: f64| series.iter().position(|&e| e <= level * first).expect("decays that far") as f64 * dt;
+    let at = |level: f64| {
+        series
+            .iter()
+            .position(|&e| e <= level * first)
+            .expect("decays that far") as f64
+            * dt
+    };
     at(0.7 * (-1f64).exp()) - at(0.7)
 }
 
@@ -127,9 +133,14 @@ fn each_strategys_orientation_bandwidth_is_what_its_gains_predict() {
     let initial = forward_kinematics(&c.robot, &c.q0).tcp.rotation;
     let axis = initial * c.scene.grasp.misalignment_axis.into_inner();
     let predicted_c = conflicting_prediction(&c, lambda_c, &axis);
-    println!("time constants: hierarchical {tau_h} s (1 / lambda = 0.5 s), conflicting {tau_c} s (predicted {predicted_c} s)");
+    println!(
+        "time constants: hierarchical {tau_h} s (1 / lambda = 0.5 s), conflicting {tau_c} s (predicted {predicted_c} s)"
+    );
     assert!((tau_h - 0.5).abs() < 0.05, "{tau_h} s");
-    assert!((tau_c - predicted_c).abs() < 0.1 * predicted_c, "{tau_c} s against {predicted_c} s");
+    assert!(
+        (tau_c - predicted_c).abs() < 0.1 * predicted_c,
+        "{tau_c} s against {predicted_c} s"
+    );
 }
 
 /// `grasp.misalignment = 3` turns the goal 3 degrees about tool y: in free space
@@ -173,7 +184,10 @@ fn the_sensed_channel_is_the_joint_torque_formula_at_a_recorded_step() {
     let header = reader.headers().unwrap().clone();
     let row = reader.records().nth(400).expect("step 400").unwrap();
     let value = |name: &str| -> f64 {
-        let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+        let i = header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name}"));
         row[i].parse().unwrap()
     };
     let joints = |prefix: &str| nalgebra::SVector::<f64, 7>::from_fn(|i, _| value(&format!("{prefix}{i}")));
@@ -192,5 +206,8 @@ fn the_sensed_channel_is_the_joint_torque_formula_at_a_recorded_step() {
     let traced = value("f_perp_sensed");
     println!("f_perp_sensed at step 400: traced {traced} N, from the row's q, q_v, qd {expected} N");
     assert!(expected > 1e-3, "{expected} N");
-    assert!((traced - expected).abs() < 1e-6 * expected.max(1.0), "{traced} against {expected}");
+    assert!(
+        (traced - expected).abs() < 1e-6 * expected.max(1.0),
+        "{traced} against {expected}"
+    );
 }

@@ -31,7 +31,7 @@ compared() {
 }
 # estimators X Z: both estimators starting from d = (X, 0, Z)
 estimators() {
-    echo "controller.estimator={kind = \"fixed\", direction = [$1, 0.0, $2]},{kind = \"velocity_filter\", direction = [$1, 0.0, $2], time_constant = 0.5, min_speed = 0.0005}"
+    echo "controller.estimator={kind = \"fixed\", direction = [$1, 0.0, $2]},{kind = \"velocity_filter\", direction = [$1, 0.0, $2], time_constant = 0.5, min_speed = 0.001}"
 }
 
 sweep paper "$SCENE"

@@ -170,7 +170,9 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
         Some(_) => Vector3::repeat(f64::NAN),
     };
     let f_sensed = start.kinematics.as_ref().map_or(Vector3::repeat(f64::NAN), |k| {
-        (k.jacobian_t_pinv * command.spring_damper).fixed_rows::<3>(0).into_owned()
+        (k.jacobian_t_pinv * command.spring_damper)
+            .fixed_rows::<3>(0)
+            .into_owned()
     });
     let virtual_tcp = match &state.sensed.kinematics {
         Some(k) => k.virtual_tcp,

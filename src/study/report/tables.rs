@@ -128,52 +128,71 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
     let mut verdicts = Vec::new();
     for estimator in estimators(records) {
         let (mut lower, mut lower_per_speed, mut matched, mut count) = (0, 0, 0, 0);
+        let mut unserved = Vec::new();
         for pair in pairs(records).iter().filter(|p| p.estimator == estimator) {
             let (h, c) = (pair.hierarchical, pair.conflicting);
             count += 1;
+            if h.time_to_open.is_none() || c.time_to_open.is_none() {
+                unserved.push(format!("K = {}, κ = {} / {}", pair.stiffness, h.kappa, c.kappa));
+            }
             lower += usize::from(h.rms_f_perp_measured < c.rms_f_perp_measured);
             let (ph, pc) = (per_speed(h.rms_f_perp_measured, h), per_speed(c.rms_f_perp_measured, c));
             lower_per_speed += usize::from(ph < pc);
             matched += usize::from(pair.time_mismatch().is_some_and(|m| m.abs() <= MATCHED_TIME_PERCENT));
-            table.row(vec![
-                estimator_label(estimator).to_string(),
-                pair.stiffness.to_string(),
-                format!("{} / {}", h.kappa, c.kappa),
-                format!("{} / {}", gain(h), gain(c)),
-                format!("{} / {}", seconds(h), seconds(c)),
-                percent(pair.time_mismatch()),
-                format!(
-                    "{} / {}",
-                    degrees(h.rms_orientation_error),
-                    degrees(c.rms_orientation_error)
-                ),
-                format!(
-                    "{} / {}",
-                    degrees(h.rms_orientation_error_virtual),
-                    degrees(c.rms_orientation_error_virtual)
-                ),
-                format!(
-                    "{} / {}",
-                    newtons(Some(h.rms_f_perp_estimated)),
-                    newtons(Some(c.rms_f_perp_estimated))
-                ),
-                format!(
-                    "{} / {}",
-                    newtons(Some(h.rms_f_perp_measured)),
-                    newtons(Some(c.rms_f_perp_measured))
-                ),
-                format!("{} / {}", newtons(h.rms_f_perp_sensed), newtons(c.rms_f_perp_sensed)),
-                format!("{} / {}", newtons(h.rms_handle_moment), newtons(c.rms_handle_moment)),
-                format!("{ph:.1} / {pc:.1}"),
-            ]);
+            table.row(pair_cells(pair, (ph, pc)));
         }
+        let unserved = if unserved.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Pairs with a run that did not open (this estimator cannot serve them): {}.",
+                unserved.join("; ")
+            )
+        };
         verdicts.push(format!(
             "{}: times to open matched within {MATCHED_TIME_PERCENT} % in {matched} of {count} pairs; the hierarchy has \
-             the lower measured RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of {count}.",
+             the lower measured RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of \
+             {count}.{unserved}",
             estimator_label(estimator),
         ));
     }
     (table, verdicts)
+}
+
+/// One row of the pairs table; `(ph, pc)` the measured RMS per unit speed of each strategy.
+fn pair_cells(pair: &Pair, (ph, pc): (f64, f64)) -> Vec<String> {
+    let (h, c) = (pair.hierarchical, pair.conflicting);
+    vec![
+        estimator_label(pair.estimator).to_string(),
+        pair.stiffness.to_string(),
+        format!("{} / {}", h.kappa, c.kappa),
+        format!("{} / {}", gain(h), gain(c)),
+        format!("{} / {}", seconds(h), seconds(c)),
+        percent(pair.time_mismatch()),
+        format!(
+            "{} / {}",
+            degrees(h.rms_orientation_error),
+            degrees(c.rms_orientation_error)
+        ),
+        format!(
+            "{} / {}",
+            degrees(h.rms_orientation_error_virtual),
+            degrees(c.rms_orientation_error_virtual)
+        ),
+        format!(
+            "{} / {}",
+            newtons(Some(h.rms_f_perp_estimated)),
+            newtons(Some(c.rms_f_perp_estimated))
+        ),
+        format!(
+            "{} / {}",
+            newtons(Some(h.rms_f_perp_measured)),
+            newtons(Some(c.rms_f_perp_measured))
+        ),
+        format!("{} / {}", newtons(h.rms_f_perp_sensed), newtons(c.rms_f_perp_sensed)),
+        format!("{} / {}", newtons(h.rms_handle_moment), newtons(c.rms_handle_moment)),
+        format!("{ph:.1} / {pc:.1}"),
+    ]
 }
 
 /// The orientation gain of a run, as swept (the column of `results.csv`), if known.

@@ -393,7 +393,12 @@ fn read_latch(s: &At, f: LatchFile, range: [f64; 2]) -> Result<Latch, InputError
 /// The `[grasp]` table; its approach defaults to minus the handle's opening direction.
 pub(super) fn grasp(s: &At, f: GraspFile, mechanism: &Mechanism) -> Result<Grasp, InputError> {
     let (kind, approach, slip, misalignment) = match f {
-        GraspFile::Rigid(r) => (GraspKind::Rigid, r.approach, r.slip, (r.misalignment, r.misalignment_axis)),
+        GraspFile::Rigid(r) => (
+            GraspKind::Rigid,
+            r.approach,
+            r.slip,
+            (r.misalignment, r.misalignment_axis),
+        ),
         GraspFile::Compliant(c) => {
             let stiffness = |key: &str, x: Required<Number>| {
                 let k = x.0.map(|x| s.positive(key, x)).transpose()?;
