@@ -300,6 +300,8 @@ const NUMERIC_KEYS: &[(&str, &str, &[f64])] = &[
     ("drawer_vertical.toml", "mechanism.damping", &[]),
     ("drawer_vertical.toml", "mechanism.spring", &[]),
     ("drawer_vertical.toml", "grasp.approach", &[0.0, 0.0, -1.0]),
+    ("drawer_vertical.toml", "grasp.misalignment", &[]),
+    ("drawer_vertical.toml", "grasp.misalignment_axis", &[0.0, 1.0, 0.0]),
     ("drawer_vertical.toml", "controller.kappa", &[]),
     ("drawer_vertical.toml", "controller.orientation_gain", &[]),
     ("drawer_vertical.toml", "controller.nullspace_gain", &[]),

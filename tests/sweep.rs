@@ -326,6 +326,9 @@ struct Row {
     estimated: f64,
     measured: f64,
     orientation_error: Option<f64>,
+    orientation_error_virtual: Option<f64>,
+    sensed: Option<f64>,
+    handle_moment: Option<f64>,
     stiffness: String,
     kappa: f64,
     estimator: String,
@@ -352,6 +355,9 @@ fn rows_of(dir: &Path) -> Vec<Row> {
                 estimated: number("rms_f_perp_estimated"),
                 measured: number("rms_f_perp_measured"),
                 orientation_error: optional("rms_orientation_error"),
+                orientation_error_virtual: optional("rms_orientation_error_virtual"),
+                sensed: optional("rms_f_perp_sensed"),
+                handle_moment: optional("rms_handle_moment"),
                 stiffness: text("stiffness"),
                 kappa: number("kappa"),
                 estimator: text("estimator"),
@@ -409,6 +415,10 @@ fn pooled(runs: &[&Row]) -> Option<Pooled> {
 
 fn n3(value: Option<f64>) -> String {
     value.map_or("–".to_string(), |v| format!("{v:.3}"))
+}
+
+fn degrees(radians: Option<f64>) -> String {
+    radians.map_or("–".to_string(), |r| format!("{:.2}", r.to_degrees()))
 }
 
 fn pct(value: Option<f64>) -> String {
@@ -601,7 +611,11 @@ fn check_report_tables(md: &str, sweep: &Path) {
     let mut expected = Vec::new();
     for estimator in estimators_in(&rows) {
         let (mut matched, mut lower, mut lower_per_speed, mut count) = (0, 0, 0, 0);
+        let mut unserved = Vec::new();
         for &(_, k, h, c) in pairs.iter().filter(|p| p.0 == estimator) {
+            if h.time_to_open.is_none() || c.time_to_open.is_none() {
+                unserved.push(format!("K = {k}, κ = {} / {}", h.kappa, c.kappa));
+            }
             let mismatch = match (h.time_to_open, c.time_to_open) {
                 (Some(th), Some(tc)) if th > 0.0 => Some(100.0 * (tc - th) / th),
                 _ => None,
@@ -620,18 +634,26 @@ fn check_report_tables(md: &str, sweep: &Path) {
                 both(&|r| r.gain.map_or("–".to_string(), |g| g.to_string())),
                 both(&|r| r.time_to_open.map_or("not opened".to_string(), |t| format!("{t:.1}"))),
                 pct(mismatch),
-                both(&|r| {
-                    r.orientation_error
-                        .map_or("–".to_string(), |e| format!("{:.2}", e.to_degrees()))
-                }),
+                both(&|r| degrees(r.orientation_error)),
+                both(&|r| degrees(r.orientation_error_virtual)),
                 both(&|r| format!("{:.3}", r.estimated)),
                 both(&|r| format!("{:.3}", r.measured)),
+                both(&|r| n3(r.sensed)),
+                both(&|r| n3(r.handle_moment)),
                 both(&|r| format!("{:.1}", per_speed(r))),
             ]);
         }
+        let unserved = if unserved.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Pairs with a run that did not open (this estimator cannot serve them): {}.",
+                unserved.join("; ")
+            )
+        };
         let verdict = format!(
             "{}: times to open matched within 10 % in {matched} of {count} pairs; the hierarchy has the lower measured \
-             RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of {count}.",
+             RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of {count}.{unserved}",
             label(estimator)
         );
         assert!(md.lines().any(|l| l == verdict), "no line `{verdict}` in\n{md}");
@@ -838,11 +860,11 @@ fn report_prints_the_tables_and_draws_the_figures() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The fair study with fixed d: every run opens, and every pair the report
-/// matches opens within 10 % of the same time (the calibration of
-/// docs/paper/calibrate.sh holds for the scene as it is).
+/// The paper's protocol with fixed d: every run opens; the rows alternate the
+/// hierarchy and the conflicting strategy at the same K and kappa, and the
+/// conflicting strategy opens faster (eq. 10 leaves the arm softer along d).
 #[test]
-fn paper_sweep_opens_every_run_and_every_pair_at_matched_speed() {
+fn paper_sweep_opens_every_run_with_both_strategies_at_equal_k_and_kappa() {
     let dir = tempdir("paper");
     let out = dir.join("paper");
     let scene = scenes().join("paper_drawer.toml");
@@ -858,14 +880,14 @@ fn paper_sweep_opens_every_run_and_every_pair_at_matched_speed() {
     assert!(code == 0 || code == 1, "{stderr}");
     let (header, rows) = results(&out);
     assert_eq!(rows.len(), 18);
-    // The linked entry `matched` gives one column per key it sets.
+    // The linked entry `compared` gives one column per key it sets.
     assert_eq!(
         header[..5],
         [
             "controller.estimator",
             "robot.stiffness",
-            "controller.strategy",
             "controller.kappa",
+            "controller.strategy",
             "controller.orientation_gain"
         ]
     );
@@ -876,13 +898,15 @@ fn paper_sweep_opens_every_run_and_every_pair_at_matched_speed() {
         .collect();
     assert!(not_opened.is_empty(), "runs {not_opened:?} did not open:\n{stdout}");
     assert_eq!(code, 0);
-    // The rows alternate hierarchical, conflicting at each (K, kappa).
     let time = |row: &[String]| -> f64 { column(&header, row, "time_to_open").parse().unwrap() };
     for pair in rows.chunks(2) {
         assert_eq!(column(&header, &pair[0], "strategy"), "hierarchical");
         assert_eq!(column(&header, &pair[1], "strategy"), "conflicting");
+        for key in ["robot.stiffness", "controller.kappa"] {
+            assert_eq!(column(&header, &pair[0], key), column(&header, &pair[1], key));
+        }
         let (t_h, t_c) = (time(&pair[0]), time(&pair[1]));
-        assert!((t_c - t_h).abs() < 0.1 * t_h, "{t_c} s against {t_h} s:\n{stdout}");
+        assert!(t_c < t_h, "{t_c} s against {t_h} s:\n{stdout}");
     }
     // The report's tables of opened runs, matched times and all, from results.csv.
     let (code, report, stderr) = mechlab(&["report", s(&out)]);
