@@ -2,9 +2,8 @@
 # Regenerates docs/paper/ (docs/paper/README.md): the paper's protocol (both
 # strategies at the same K and kappa, scenes/paper_drawer.toml's [sweep]), the
 # same sweep with one factor changed at a time (eq. 11's lambda, the grasp's
-# misalignment, the tilt of d, guide play off, a rigid grasp), the speed-matched
-# comparison (docs/paper/matched.toml), and the report with its claims and
-# factor tables. A sweep whose results are in WORK_DIR already is not run again.
+# misalignment, the tilt of d), the speed-matched comparison
+# (docs/paper/matched.toml), and the report with its claims and factor tables. A sweep whose results are in WORK_DIR already is not run again.
 # Usage: docs/paper/reproduce.sh [WORK_DIR] [JOBS]   (after `cargo build --release`)
 set -eu
 MECHLAB=${MECHLAB:-target/release/mechlab}
@@ -47,9 +46,6 @@ sweep tilt-0.5 "$SCENE" --over "$(estimators -0.0087265 0.9999619)"
 sed '/^\[sweep\]/,$d' "$SCENE" >"$WORK/paper_drawer_matched.toml"
 sed -n '/^\[sweep\]/,$p' docs/paper/matched.toml >>"$WORK/paper_drawer_matched.toml"
 sweep matched "$WORK/paper_drawer_matched.toml"
-sweep no-guide-play "$SCENE" --over mechanism.play=0.0
-SLIP='slip = { normal_force = 20.0, friction = 0.3 }'
-sweep rigid-grasp "$SCENE" --over "grasp={kind = \"rigid\", approach = [0.0, 0.0, -1.0], $SLIP}"
 
 "$MECHLAB" report "$WORK/paper" --out docs/paper \
     --ablation "λ = 1/s=$WORK/lambda-1.0" \
@@ -60,7 +56,5 @@ sweep rigid-grasp "$SCENE" --over "grasp={kind = \"rigid\", approach = [0.0, 0.0
     --ablation "θ0 = 5°=$WORK/misalignment-5" \
     --ablation "d tilted 0°=$WORK/tilt-0" \
     --ablation "d tilted 0.5°=$WORK/tilt-0.5" \
-    --ablation "matched speed=$WORK/matched" \
-    --ablation "no guide play=$WORK/no-guide-play" \
-    --ablation "rigid grasp=$WORK/rigid-grasp" >/dev/null
+    --ablation "matched speed=$WORK/matched" >/dev/null
 echo "docs/paper/report.md written from the sweeps in $WORK"
