@@ -48,12 +48,12 @@ sed -n '/^\[sweep\]/,$p' docs/paper/matched.toml >>"$WORK/paper_drawer_matched.t
 sweep matched "$WORK/paper_drawer_matched.toml"
 
 "$MECHLAB" report "$WORK/paper" --out docs/paper \
-    --ablation "λ = 1/s=$WORK/lambda-1.0" \
-    --ablation "λ = 3/s=$WORK/lambda-3.0" \
-    --ablation "λ = 30/s=$WORK/lambda-30.0" \
-    --ablation "λ = 100/s=$WORK/lambda-100.0" \
-    --ablation "θ0 = 3°=$WORK/misalignment-3" \
-    --ablation "θ0 = 5°=$WORK/misalignment-5" \
+    --ablation "λ 1/s=$WORK/lambda-1.0" \
+    --ablation "λ 3/s=$WORK/lambda-3.0" \
+    --ablation "λ 30/s=$WORK/lambda-30.0" \
+    --ablation "λ 100/s=$WORK/lambda-100.0" \
+    --ablation "θ0 3°=$WORK/misalignment-3" \
+    --ablation "θ0 5°=$WORK/misalignment-5" \
     --ablation "d tilted 0°=$WORK/tilt-0" \
     --ablation "d tilted 0.5°=$WORK/tilt-0.5" \
     --ablation "matched speed=$WORK/matched" >/dev/null
