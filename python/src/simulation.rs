@@ -90,6 +90,7 @@ impl<'a, const N: usize> Stepper<'a, N> {
             Vector::Tau => self.last.map_or_else(|| vec![0.0; N], |s| s.tau.as_slice().to_vec()),
             Vector::Tcp => pose(&sensed.tcp),
             Vector::ForceEstimated => v3(sensed.force()),
+            Vector::ForceSensed => self.last.map_or_else(|| vec![0.0; 3], |s| v3(s.f_sensed)),
             Vector::ForceMeasured => v3(state.world.grasp_force()),
             Vector::Direction => v3(state.controller.diagnostics().direction),
             Vector::Tangent => v3(sensed.mechanism.tangent),
@@ -133,6 +134,7 @@ enum Vector {
     Tau,
     Tcp,
     ForceEstimated,
+    ForceSensed,
     ForceMeasured,
     Direction,
     Tangent,
@@ -326,6 +328,13 @@ impl Simulation {
     #[getter]
     fn force_estimated<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.vector(py, Vector::ForceEstimated)
+    }
+
+    /// The joint-torque channel's tool force (J^T)^+ (K (q_v - q) - D qd) over the last
+    /// step, translational part [N] (zero before the first step).
+    #[getter]
+    fn force_sensed<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.vector(py, Vector::ForceSensed)
     }
 
     /// Force on the handle from the grasp constraint over the last step [N] (ground truth).

@@ -25,7 +25,7 @@ def test_the_state_reads_as_numpy_arrays(door):
     sim.step(10)
     assert sim.steps == 10 and sim.time == pytest.approx(0.01)
     for name, shape in [("q", (n,)), ("qd", (n,)), ("q_v", (n,)), ("tau", (n,)), ("tcp", (7,)),
-                        ("force_estimated", (3,)), ("force_measured", (3,)), ("d", (3,)),
+                        ("force_estimated", (3,)), ("force_sensed", (3,)), ("force_measured", (3,)), ("d", (3,)),
                         ("true_tangent", (3,)), ("stiffness", (n,))]:
         value = getattr(sim, name)
         assert isinstance(value, np.ndarray) and value.shape == shape, name
