@@ -3,7 +3,7 @@
 # strategies at the same K and kappa, scenes/paper_drawer.toml's [sweep]), the
 # same sweep with one factor changed at a time (eq. 11's lambda, the grasp's
 # misalignment, the tilt of d), the speed-matched comparison
-# (docs/paper/matched.toml), and the report with its claims and factor tables. A sweep whose results are in WORK_DIR already is not run again.
+# (docs/paper/matched.toml), each physical effect of the scene switched off, and the report with its claims and factor tables. A sweep whose results are in WORK_DIR already is not run again.
 # Usage: docs/paper/reproduce.sh [WORK_DIR] [JOBS]   (after `cargo build --release`)
 set -eu
 MECHLAB=${MECHLAB:-target/release/mechlab}
@@ -46,6 +46,14 @@ sweep tilt-0.5 "$SCENE" --over "$(estimators -0.0087265 0.9999619)"
 sed '/^\[sweep\]/,$d' "$SCENE" >"$WORK/paper_drawer_matched.toml"
 sed -n '/^\[sweep\]/,$p' docs/paper/matched.toml >>"$WORK/paper_drawer_matched.toml"
 sweep matched "$WORK/paper_drawer_matched.toml"
+# The physical effects of the scene, each switched off in turn.
+sweep no-armature "$SCENE" --over robot.armature=0.0
+sweep no-joint-friction "$SCENE" --over robot.joint_friction=0.0
+sweep ideal-sensing "$SCENE" --over 'sensing={}'
+sweep no-guide-play "$SCENE" --over mechanism.play=0.0
+SLIP='slip = { normal_force = 20.0, friction = 0.3 }'
+sweep no-grasp-slip "$SCENE" --over 'grasp={kind = "compliant", approach = [0.0, 0.0, -1.0], linear_stiffness = 5000.0, angular_stiffness = 50.0}'
+sweep rigid-grasp "$SCENE" --over "grasp={kind = \"rigid\", approach = [0.0, 0.0, -1.0], $SLIP}"
 
 "$MECHLAB" report "$WORK/paper" --out docs/paper \
     --ablation "λ 1/s=$WORK/lambda-1.0" \
@@ -56,5 +64,11 @@ sweep matched "$WORK/paper_drawer_matched.toml"
     --ablation "θ0 5°=$WORK/misalignment-5" \
     --ablation "d tilted 0°=$WORK/tilt-0" \
     --ablation "d tilted 0.5°=$WORK/tilt-0.5" \
-    --ablation "matched speed=$WORK/matched" >/dev/null
+    --ablation "matched speed=$WORK/matched" \
+    --ablation "no armature=$WORK/no-armature" \
+    --ablation "no joint friction=$WORK/no-joint-friction" \
+    --ablation "ideal sensing=$WORK/ideal-sensing" \
+    --ablation "no guide play=$WORK/no-guide-play" \
+    --ablation "no grasp slip=$WORK/no-grasp-slip" \
+    --ablation "rigid grasp=$WORK/rigid-grasp" >/dev/null
 echo "docs/paper/report.md written from the sweeps in $WORK"

@@ -92,13 +92,14 @@ pub fn paper_table(records: &[RunRecord]) -> Table {
 }
 
 /// Travel of the paper's drawer [m], for the mean speed of a run.
-fn travel(run: &RunRecord) -> f64 {
-    run.opening.abs().max(f64::EPSILON)
+/// RMS ||f_perp|| per unit mean opening speed [N s/m]: RMS x T / travel, for a run that opened
+/// (one that did not has no mean opening speed to divide by).
+fn per_speed(rms: f64, run: &RunRecord) -> Option<f64> {
+    run.time_to_open.map(|t| rms * t / run.opening.abs())
 }
 
-/// RMS ||f_perp|| per unit mean opening speed [N s/m]: RMS x T / travel.
-fn per_speed(rms: f64, run: &RunRecord) -> f64 {
-    rms * run.time_to_open.unwrap_or(run.sim_time) / travel(run)
+fn one_decimal(value: Option<f64>) -> String {
+    value.map_or("–".to_string(), |v| format!("{v:.1}"))
 }
 
 fn degrees(radians: Option<f64>) -> String {
@@ -127,7 +128,7 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
         .column("meas. per speed hier. / confl. [N s/m]", Align::Right);
     let mut verdicts = Vec::new();
     for estimator in estimators(records) {
-        let (mut lower, mut lower_per_speed, mut matched, mut count) = (0, 0, 0, 0);
+        let (mut lower, mut lower_per_speed, mut matched, mut count, mut both_opened) = (0, 0, 0, 0, 0);
         let mut unserved = Vec::new();
         for pair in pairs(records).iter().filter(|p| p.estimator == estimator) {
             let (h, c) = (pair.hierarchical, pair.conflicting);
@@ -137,7 +138,10 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
             }
             lower += usize::from(h.rms_f_perp_measured < c.rms_f_perp_measured);
             let (ph, pc) = (per_speed(h.rms_f_perp_measured, h), per_speed(c.rms_f_perp_measured, c));
-            lower_per_speed += usize::from(ph < pc);
+            if let (Some(ph), Some(pc)) = (ph, pc) {
+                both_opened += 1;
+                lower_per_speed += usize::from(ph < pc);
+            }
             matched += usize::from(pair.time_mismatch().is_some_and(|m| m.abs() <= MATCHED_TIME_PERCENT));
             table.row(pair_cells(pair, (ph, pc)));
         }
@@ -152,7 +156,7 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
         verdicts.push(format!(
             "{}: times to open matched within {MATCHED_TIME_PERCENT} % in {matched} of {count} pairs; the hierarchy has \
              the lower measured RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of \
-             {count}.{unserved}",
+             the {both_opened} in which both opened.{unserved}",
             estimator_label(estimator),
         ));
     }
@@ -160,7 +164,7 @@ pub fn pairs_table(records: &[RunRecord]) -> (Table, Vec<String>) {
 }
 
 /// One row of the pairs table; `(ph, pc)` the measured RMS per unit speed of each strategy.
-fn pair_cells(pair: &Pair, (ph, pc): (f64, f64)) -> Vec<String> {
+fn pair_cells(pair: &Pair, (ph, pc): (Option<f64>, Option<f64>)) -> Vec<String> {
     let (h, c) = (pair.hierarchical, pair.conflicting);
     vec![
         estimator_label(pair.estimator).to_string(),
@@ -191,7 +195,7 @@ fn pair_cells(pair: &Pair, (ph, pc): (f64, f64)) -> Vec<String> {
         ),
         format!("{} / {}", newtons(h.rms_f_perp_sensed), newtons(c.rms_f_perp_sensed)),
         format!("{} / {}", newtons(h.rms_handle_moment), newtons(c.rms_handle_moment)),
-        format!("{ph:.1} / {pc:.1}"),
+        format!("{} / {}", one_decimal(ph), one_decimal(pc)),
     ]
 }
 
