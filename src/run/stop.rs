@@ -6,7 +6,7 @@ use crate::control::ControlError;
 use crate::control::limits::Blocked;
 use crate::error::{rounded, shown};
 use crate::robot::RobotModel;
-use crate::setup::{DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, RunModel, SATURATION_LIMIT_S};
+use crate::setup::{DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, PULL_BOUND, RunModel, SATURATION_LIMIT_S};
 
 /// What the stop rules judge a step by.
 pub struct Judged<'a, const N: usize> {
@@ -169,6 +169,12 @@ fn blocked_reason<const N: usize>(blocked: &Blocked, model: &RobotModel<N>) -> S
                 rounded(pull, 1)
             )
         }
+        Blocked::ForceBound { pull, bound } => format!(
+            "blocked: the force the robot exerts reached {} N, the exploration's bound of {} N ({PULL_BOUND} of \
+             stop.max_force)",
+            rounded(pull, 1),
+            rounded(bound, 1)
+        ),
         Blocked::NoProgress { pull, seconds } => {
             format!(
                 "blocked: the tool has not advanced along d for {seconds:.2} s while the force rose to {} N",

@@ -182,6 +182,8 @@ pub enum Blocked {
     },
     /// The tool stopped: no progress for `seconds` while the force rose to `pull` N.
     NoProgress { pull: f64, seconds: f64 },
+    /// The force the robot exerts reached `bound`, the most the exploration may ask for [N].
+    ForceBound { pull: f64, bound: f64 },
 }
 
 /// Watches the tool's progress along d against the growth of the pull.

@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
-use super::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
+use super::limits::{Blocked, BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
 use mechlab_kinematics::{JointVector, RobotModel, Vector6, rotation_between};
@@ -60,6 +60,12 @@ pub struct StrategyConfig<const N: usize> {
     pub stiffness: JointVector<N>,
     /// Exploration rate kappa [N/s].
     pub kappa: f64,
+    /// Least tool speed along d [m/s]: below it the pull rate rises above kappa
+    /// (see [`PullRate`]); 0 keeps eq. 12's kappa.
+    pub min_speed: f64,
+    /// The largest force the exploration may ask for or build up [N]: reaching it ends
+    /// the exploration as blocked.
+    pub max_pull: f64,
     pub orientation: OrientationMode,
     /// Orientation gain Lambda_2, Lambda_3 (eq. 11: lambda) [1/s].
     pub orientation_gain: f64,
@@ -131,6 +137,7 @@ pub struct ConstrainedManipulation<const N: usize> {
     held: Option<(usize, bool)>,
     /// The pull along d the exploration has built up, sigma_1d . d of the last tick [N].
     pull: Option<f64>,
+    rate: PullRate,
     diagnostics: Diagnostics,
 }
 
@@ -151,6 +158,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
             t: 0.0,
             held: None,
             pull: None,
+            rate: PullRate::new(&config),
             initial_rotation,
             config,
             model,
@@ -179,11 +187,13 @@ impl<const N: usize> ConstrainedManipulation<N> {
     /// that follows the command to within its tick-to-tick noise). Eq. 12 alone keeps
     /// whatever the estimate gains between ticks, so a mechanism that speeds up (a latch
     /// letting go) would be pulled ever harder (docs/controller.md).
+    /// The rate is [`PullRate`]'s, kappa unless the tool creeps; the pull never passes
+    /// `max_pull`.
     fn exploration_pull(&mut self, force: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
         let estimated = d.dot(force);
-        let step = self.config.dt * self.config.kappa;
+        let step = self.config.dt * self.rate.kappa();
         let built = self.pull.map_or(estimated, |last| estimated.min(last + step));
-        let pull = built + step;
+        let pull = (built + step).min(self.config.max_pull);
         self.pull = Some(pull);
         pull
     }
@@ -296,6 +306,7 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         debug_assert!(ctx.q == measured.q && ctx.q_v == *q_v, "kinematics of another state");
         let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
+        self.rate.update(tool_velocity.dot(&d), &self.config);
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
         // The force the robot exerts: the pull along d, or anything else it turns into
@@ -306,6 +317,12 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
             .update(self.t, &ctx.tcp.translation.vector, &d, pull, self.held)
         {
             return Err(ControlError::Blocked(blocked));
+        }
+        if pull >= self.config.max_pull {
+            return Err(ControlError::Blocked(Blocked::ForceBound {
+                pull,
+                bound: self.config.max_pull,
+            }));
         }
         if let Some(joint) = limit_reached(&self.model, &self.config.joint_limits, &measured.q) {
             return Err(ControlError::Blocked(self.progress.blocked_now(
@@ -327,6 +344,51 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
 
     fn diagnostics(&self) -> &Diagnostics {
         &self.diagnostics
+    }
+}
+
+/// How fast the exploration raises its pull: eq. 12's kappa while the tool advances
+/// along d at `min_speed` or faster; below it the rate grows by e every
+/// [`PULL_RATE_TIME`] up to the rate that spends the blocked budget in
+/// [`BUDGET_TIME`], and falls back towards kappa as fast once the tool is quicker.
+/// The tool's speed along d is low-passed over [`PULL_RATE_TIME`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PullRate {
+    kappa: f64,
+    speed: f64,
+}
+
+/// Time constant of [`PullRate`]'s speed filter and of its rise and fall [s].
+pub const PULL_RATE_TIME: f64 = 1.0;
+/// The raised pull rate spends the blocked budget (`blocked.pull_rise`) in no less than this [s].
+pub const BUDGET_TIME: f64 = 0.25;
+
+impl PullRate {
+    fn new<const N: usize>(config: &StrategyConfig<N>) -> Self {
+        PullRate {
+            kappa: config.kappa,
+            speed: 0.0,
+        }
+    }
+
+    fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// One tick with the tool's speed along d `along` [m/s].
+    fn update<const N: usize>(&mut self, along: f64, config: &StrategyConfig<N>) {
+        if config.min_speed <= 0.0 || !along.is_finite() {
+            return;
+        }
+        let alpha = 1.0 - (-config.dt / PULL_RATE_TIME).exp();
+        self.speed += (along - self.speed) * alpha;
+        let fastest = config.kappa.max(config.blocked.pull_rise / BUDGET_TIME);
+        let factor = (config.dt / PULL_RATE_TIME).exp();
+        self.kappa = if self.speed < config.min_speed {
+            (self.kappa * factor).min(fastest)
+        } else {
+            (self.kappa / factor).max(config.kappa)
+        };
     }
 }
 

@@ -71,6 +71,9 @@ pub const DEFAULT_BLOCKED_TRAVEL: f64 = 0.002;
 pub const DEFAULT_BLOCKED_PULL: f64 = 25.0;
 /// `controller.blocked_lift_mass` [kg].
 pub const DEFAULT_BLOCKED_LIFT_MASS: f64 = 5.0;
+/// `controller.min_speed` [m/s]: the mean speed of the time budget rule
+/// (docs/scene-format.md), so a mechanism opened no slower fits its budget.
+pub const DEFAULT_EXPLORATION_SPEED: f64 = 0.01;
 /// `controller.estimator.time_constant` [s].
 pub const DEFAULT_TIME_CONSTANT: f64 = 0.05;
 /// `controller.estimator.min_speed` [m/s].
@@ -123,6 +126,8 @@ pub const MAX_SLIP_AXIS_TILT_DEG: f64 = 1.0;
 pub const MAX_JOINT_LIMIT_MARGIN: f64 = 0.5;
 /// `controller.blocked_lift_mass` at most [kg]: far beyond what the arm can lift.
 pub const MAX_LIFT_MASS: f64 = 1000.0;
+/// `controller.min_speed` at most [m/s]: beyond any household mechanism's opening speed.
+pub const MAX_EXPLORATION_SPEED: f64 = 1.0;
 /// `sensing.encoder_noise` and `sensing.encoder_resolution` at most [rad].
 pub const MAX_ENCODER_ERROR: f64 = 0.1;
 /// `sensing.delay` at most [control periods].

@@ -256,6 +256,8 @@ pub struct ControllerSettings {
     /// Mass of the heaviest moving part a pull may be lifting [kg]: a pull with an
     /// upward component gets its weight times that component on top of `blocked_pull`.
     pub blocked_lift_mass: f64,
+    /// Least exploration speed along d [m/s]: below it the pull rate rises; 0 = eq. 12.
+    pub min_speed: f64,
     pub estimator: EstimatorKind,
     /// Fixed d, or the first estimate.
     pub direction: Unit<Vector3<f64>>,

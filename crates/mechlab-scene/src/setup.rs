@@ -19,7 +19,7 @@ use mechlab_robot::{
 mod model;
 pub use model::{
     BLOCKED_HELD_TIME_S, DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, JOINT_LIMIT_GAIN, LEVEL_PINV, OPENING_TOLERANCE,
-    RunModel, SATURATION_LIMIT_S, SETTLE_TIME_S, StopRules,
+    PULL_BOUND, RunModel, SATURATION_LIMIT_S, SETTLE_TIME_S, StopRules,
 };
 
 /// Everything `run` checks before it simulates (`mechlab check` stops here), for an

@@ -117,8 +117,9 @@ pub const KEYS: &[KeyDoc] = &[
     key("controller.blocked_travel", Number(DEFAULT_BLOCKED_TRAVEL)),
     key("controller.blocked_pull", Number(DEFAULT_BLOCKED_PULL)),
     key("controller.blocked_lift_mass", Number(DEFAULT_BLOCKED_LIFT_MASS)),
+    key("controller.min_speed", Number(DEFAULT_EXPLORATION_SPEED)),
     key("controller.estimator", Described),
-    key("controller.estimator.kind", Word(values::FIXED_ESTIMATOR)),
+    key("controller.estimator.kind", Word(values::VELOCITY_FILTER_ESTIMATOR)),
     key("controller.estimator.direction", Described),
     kinded(
         "controller.estimator.time_constant",

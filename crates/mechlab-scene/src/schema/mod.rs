@@ -67,7 +67,7 @@ pub const TAGGINGS: [Tagging; 3] = [
         name: "Estimator",
         section: "controller.estimator",
         kinds: &[values::FIXED_ESTIMATOR, values::VELOCITY_FILTER_ESTIMATOR],
-        default: Some(values::FIXED_ESTIMATOR),
+        default: Some(values::VELOCITY_FILTER_ESTIMATOR),
         chosen_by: None,
     },
 ];
@@ -233,10 +233,11 @@ pub struct ControllerFile {
     pub blocked_travel: Option<Number>,
     pub blocked_pull: Option<Number>,
     pub blocked_lift_mass: Option<Number>,
+    pub min_speed: Option<Number>,
     pub estimator: Option<EstimatorFile>,
 }
 
-/// `[controller.estimator]`: fixed unless `kind` says otherwise.
+/// `[controller.estimator]`: the velocity filter unless `kind` says otherwise.
 #[derive(Debug, Deserialize)]
 #[serde(rename = "Estimator")]
 pub enum EstimatorFile {

@@ -28,6 +28,9 @@ pub const LEVEL_PINV: PinvSettings = PinvSettings {
     damping_onset: 0.05,
     max_damping: 0.05,
 };
+/// The exploration's force bound as a fraction of `stop.max_force`: the pull it asks
+/// for stays below it and reaching it ends the run `blocked:`, before the safety stop.
+pub const PULL_BOUND: f64 = 0.9;
 /// Rate at which q_v may approach a joint's bound of the joint-limit level [1/s].
 pub const JOINT_LIMIT_GAIN: f64 = 1.0;
 /// Joint rates beyond this multiple of the velocity limits count as divergence.
@@ -108,6 +111,8 @@ fn strategy_config<const N: usize>(setup: &Setup<N>) -> StrategyConfig<N> {
         dt: setup.scene.sim.dt,
         stiffness: setup.stiffness,
         kappa: c.kappa,
+        min_speed: c.min_speed,
+        max_pull: PULL_BOUND * setup.scene.stop.max_force,
         orientation: c.orientation,
         orientation_gain: c.orientation_gain,
         nullspace: c.nullspace,

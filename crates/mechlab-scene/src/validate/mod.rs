@@ -341,6 +341,9 @@ fn controller(s: &At, f: ControllerFile, grasp: &Grasp) -> Result<ControllerSett
     let blocked_lift_mass = or(f.blocked_lift_mass, DEFAULT_BLOCKED_LIFT_MASS, |x| {
         s.within("blocked_lift_mass", x, (0.0, MAX_LIFT_MASS), " kg")
     })?;
+    let min_speed = or(f.min_speed, DEFAULT_EXPLORATION_SPEED, |x| {
+        s.within("min_speed", x, (0.0, MAX_EXPLORATION_SPEED), " m/s")
+    })?;
     let (estimator, direction) = estimator(&At::new(s.file, "controller.estimator"), f.estimator, grasp)?;
     Ok(ControllerSettings {
         strategy: f.strategy.map_or(DEFAULT_STRATEGY, |c| c.0),
@@ -353,9 +356,18 @@ fn controller(s: &At, f: ControllerFile, grasp: &Grasp) -> Result<ControllerSett
         blocked_travel,
         blocked_pull,
         blocked_lift_mass,
+        min_speed,
         estimator,
         direction,
     })
+}
+
+/// The velocity filter with its default time constant and least speed.
+fn default_filter() -> EstimatorKind {
+    EstimatorKind::VelocityFilter {
+        time_constant: DEFAULT_TIME_CONSTANT,
+        min_speed: DEFAULT_MIN_SPEED,
+    }
 }
 
 /// The `[controller.estimator]` table: the estimator and the first d.
@@ -365,7 +377,7 @@ fn estimator(
     grasp: &Grasp,
 ) -> Result<(EstimatorKind, Unit<Vector3<f64>>), InputError> {
     let (kind, direction) = match f {
-        None => (EstimatorKind::Fixed, None),
+        None => (default_filter(), None),
         Some(EstimatorFile::Fixed(e)) => (EstimatorKind::Fixed, e.direction),
         Some(EstimatorFile::VelocityFilter(e)) => {
             let time_constant = or(e.time_constant, DEFAULT_TIME_CONSTANT, |x| {
