@@ -43,6 +43,9 @@ pub fn warn(scene: &Path, setup: &AnySetup) {
     for warning in setup.warnings() {
         eprintln!("warning: {}: robot.urdf: {warning}", scene.display());
     }
+    if let (_, Some(note)) = setup.start() {
+        eprintln!("note: {}: robot.initial_q: {note}", scene.display());
+    }
 }
 
 /// The files a run of `setup` reads, which no output may overwrite.
@@ -206,7 +209,13 @@ pub fn describe(summary: &Summary, revolute: bool) -> String {
             "opened to {opening} in {:.2} s",
             summary.time_to_open.unwrap_or(summary.sim_time)
         ),
-        Outcome::Timeout => format!("timeout after {:.2} s at opening {opening}", summary.sim_time),
+        Outcome::Timeout => format!(
+            "timeout after {:.2} s at opening {opening}, the tool still advancing along d at {:.1} mm/s under a \
+             pull of {:.1} N",
+            summary.sim_time,
+            summary.final_speed * 1e3,
+            summary.final_pull
+        ),
         Outcome::Aborted | Outcome::Diverged => format!(
             "{} after {:.2} s at opening {opening}: {}",
             if summary.outcome == Outcome::Aborted {

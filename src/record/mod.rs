@@ -341,7 +341,7 @@ impl<const N: usize> Observer<N> for Recorder<N> {
     fn event(&mut self, t: f64, event: &Event) -> std::io::Result<()> {
         let level = match event {
             Event::StartPose | Event::LatchReleased { .. } | Event::Opened { .. } => TextLogLevel::INFO,
-            Event::Timeout => TextLogLevel::WARN,
+            Event::Timeout { .. } => TextLogLevel::WARN,
             Event::Aborted(_) | Event::Diverged(_) => TextLogLevel::ERROR,
         };
         let stream = open(&self.stream)?;

@@ -200,3 +200,56 @@ impl LatchRelease {
         })
     }
 }
+
+/// The window over which [`FinalProgress`] measures the speed along d [s].
+pub const PROGRESS_WINDOW_S: f64 = 2.0;
+/// [`FinalProgress`] keeps the tool position this often [s].
+const PROGRESS_SAMPLE_S: f64 = 0.1;
+/// Positions kept: one window's, both ends included.
+const PROGRESS_SAMPLES: usize = 21;
+
+/// The tool's progress at the end of a run: its speed along the current d over the
+/// last [`PROGRESS_WINDOW_S`] and the estimated pull along d.
+#[derive(Clone, Copy, Debug)]
+pub struct FinalProgress {
+    /// (time, tool position) every [`PROGRESS_SAMPLE_S`], oldest overwritten.
+    kept: [(f64, Vector3<f64>); PROGRESS_SAMPLES],
+    next: usize,
+    filled: usize,
+    last: Option<(f64, Vector3<f64>, Vector3<f64>, f64)>,
+}
+
+impl Default for FinalProgress {
+    fn default() -> Self {
+        FinalProgress {
+            kept: [(0.0, Vector3::zeros()); PROGRESS_SAMPLES],
+            next: 0,
+            filled: 0,
+            last: None,
+        }
+    }
+}
+
+impl FinalProgress {
+    pub fn observe<const N: usize>(&mut self, s: &StepSample<N>) {
+        let position = s.tcp.translation.vector;
+        let newest = (self.next + PROGRESS_SAMPLES - 1) % PROGRESS_SAMPLES;
+        if self.filled == 0 || s.t >= self.kept[newest].0 + PROGRESS_SAMPLE_S - 1e-9 {
+            self.kept[self.next] = (s.t, position);
+            self.next = (self.next + 1) % PROGRESS_SAMPLES;
+            self.filled = (self.filled + 1).min(PROGRESS_SAMPLES);
+        }
+        self.last = Some((s.t, position, s.d, s.d.dot(&s.f_est)));
+    }
+
+    /// (speed along d [m/s], pull along d [N]) at the last step; zeros before any.
+    pub fn at_end(&self) -> (f64, f64) {
+        let Some((t, position, d, pull)) = self.last else {
+            return (0.0, 0.0);
+        };
+        let oldest = if self.filled < PROGRESS_SAMPLES { 0 } else { self.next };
+        let (t0, p0) = self.kept[oldest];
+        let speed = if t > t0 { (position - p0).dot(&d) / (t - t0) } else { 0.0 };
+        (speed, pull)
+    }
+}

@@ -21,7 +21,7 @@ pub use sample::{StepSample, perpendicular};
 pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
-use metrics::{GraspForce, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
+use metrics::{FinalProgress, GraspForce, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
 use stop::{Judged, rules};
 
 use crate::control::Controller;
@@ -38,6 +38,7 @@ pub struct Monitors<const N: usize> {
     grasp: GraspForce,
     saturation: Saturation<N>,
     latch: LatchRelease,
+    progress: FinalProgress,
 }
 
 impl<const N: usize> Monitors<N> {
@@ -49,6 +50,7 @@ impl<const N: usize> Monitors<N> {
             grasp: GraspForce::new(model.force_window),
             saturation: Saturation::default(),
             latch: LatchRelease::new(scene.mechanism.latch.map(|l| l.engage)),
+            progress: FinalProgress::default(),
         }
     }
 
@@ -64,6 +66,7 @@ impl<const N: usize> Monitors<N> {
         self.perpendicular.observe(sample);
         self.orientation.observe(sample);
         self.grasp.observe(sample);
+        self.progress.observe(sample);
         self.saturation.observe(&report.saturated);
         let event = self.latch.observe(state.sensed.mechanism.position);
         let judged = Judged {
@@ -72,6 +75,7 @@ impl<const N: usize> Monitors<N> {
             after: &state.sensed,
             grasp_force: self.grasp.current(),
             saturation: &self.saturation,
+            progress: self.progress.at_end(),
             t: state.time(model.dt),
         };
         (event, rules().iter().find_map(|rule| rule.check(&judged)))
@@ -89,6 +93,7 @@ impl<const N: usize> Monitors<N> {
         let steps = state.steps.max(1) as f64;
         let sim_time = state.time(model.dt);
         let (rms_est, rms_meas) = self.perpendicular.rms(steps);
+        let (final_speed, final_pull) = self.progress.at_end();
         Summary {
             scene: scene.name.clone(),
             strategy: scene.controller.strategy,
@@ -103,6 +108,9 @@ impl<const N: usize> Monitors<N> {
             peak_force_measured: self.grasp.peak(),
             wall_time_s: wall,
             rms_orientation_error: self.orientation.rms(steps),
+            start: model.setup.start.name(),
+            final_speed,
+            final_pull,
             q0: model.setup.q0.iter().copied().collect(),
         }
     }

@@ -17,6 +17,8 @@ pub struct Judged<'a, const N: usize> {
     /// The windowed grasp force [N].
     pub grasp_force: f64,
     pub saturation: &'a Saturation<N>,
+    /// The tool's speed along d over the last seconds [m/s] and the pull along d [N].
+    pub progress: (f64, f64),
     /// Time after the step [s].
     pub t: f64,
 }
@@ -146,7 +148,8 @@ struct Timeout;
 
 impl<const N: usize> StopRule<N> for Timeout {
     fn check(&self, step: &Judged<N>) -> Option<End> {
-        (step.t >= step.model.stop.timeout_at).then_some((Outcome::Timeout, Event::Timeout))
+        let (speed, pull) = step.progress;
+        (step.t >= step.model.stop.timeout_at).then_some((Outcome::Timeout, Event::Timeout { speed, pull }))
     }
 }
 

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize, Serializer};
 
 use crate::control::strategy::StrategyKind;
+use super::metrics::PROGRESS_WINDOW_S;
 use crate::scene::strategy_name;
 
 /// How a run ended.
@@ -21,7 +22,11 @@ pub enum Event {
     StartPose,
     LatchReleased { opening: f64 },
     Opened { opening: f64 },
-    Timeout,
+    /// With the tool's speed along d over the last seconds [m/s] and the pull along d [N].
+    Timeout {
+        speed: f64,
+        pull: f64,
+    },
     Aborted(String),
     Diverged(String),
 }
@@ -32,7 +37,12 @@ impl std::fmt::Display for Event {
             Event::StartPose => write!(f, "start pose reached: tool point on the handle, grasp closed"),
             Event::LatchReleased { opening } => write!(f, "latch released at opening {opening:.4}"),
             Event::Opened { opening } => write!(f, "opened: reached {opening:.4}"),
-            Event::Timeout => write!(f, "timeout: the time budget ran out before the mechanism opened"),
+            Event::Timeout { speed, pull } => write!(
+                f,
+                "timeout: the time budget ran out before the mechanism opened; the tool advanced along d at \
+                 {:.1} mm/s over the last {PROGRESS_WINDOW_S} s under a pull of {pull:.1} N",
+                speed * 1e3
+            ),
             Event::Aborted(reason) => write!(f, "aborted: {reason}"),
             Event::Diverged(reason) => write!(f, "diverged: {reason}"),
         }
@@ -64,6 +74,12 @@ pub struct Summary {
     /// actual orientation [rad] (see [`orientation_error`](super::orientation_error));
     /// `None` without a goal (`controller.orientation = "comply"`).
     pub rms_orientation_error: Option<f64>,
+    /// `given` when `robot.initial_q` led to the start used, else `chosen`.
+    pub start: &'static str,
+    /// The tool's speed along d over the last 2 s at the end [m/s].
+    pub final_speed: f64,
+    /// The estimated pull along d at the end [N].
+    pub final_pull: f64,
     /// The start configuration used, one angle per joint. Not a CSV column (a
     /// list); [`Summary::to_json`] writes it last.
     #[serde(skip)]

@@ -178,6 +178,7 @@ mod tests {
             orientation_gain: None,
             rms_f_perp_sensed: None,
             final_speed: None,
+            final_pull: None,
         }
     }
 

@@ -200,8 +200,12 @@ pub fn print_suite(dir: &SuiteDir) {
         .zip(&dir.records)
         .filter(|(_, r)| r.outcome != Outcome::Opened)
         .map(|(row, r)| {
+            let progress = match (r.final_speed, r.final_pull) {
+                (Some(speed), Some(pull)) => format!(" (final speed {:.1} mm/s, pull {pull:.1} N)", speed * 1e3),
+                _ => String::new(),
+            };
             format!(
-                "- {} ({}): {} at opening {:.4} after {:.2} s{}",
+                "- {} ({}): {} at opening {:.4} after {:.2} s{progress}{}",
                 &row[file],
                 &row[class],
                 &row[outcome],

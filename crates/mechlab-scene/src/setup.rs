@@ -36,9 +36,32 @@ pub struct Setup<const N: usize> {
     pub joint_friction: JointVector<N>,
     /// Start configuration: the tool point on the handle, z along `grasp.approach`.
     pub q0: JointVector<N>,
+    /// Whether `robot.initial_q` led to `q0`.
+    pub start: Start,
+    /// Why the start `robot.initial_q` leads to was not used, if it was given and not.
+    pub start_note: Option<String>,
     /// What was changed in the robot's description to make it usable (see
     /// [`mechlab_robot::LoadedArm`]).
     pub warnings: Vec<String>,
+}
+
+/// Where the start pose came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// `robot.initial_q` led to it.
+    Given,
+    /// The workbench chose it from its own candidates.
+    Chosen,
+}
+
+impl Start {
+    /// The word `--json` writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Start::Given => "given",
+            Start::Chosen => "chosen",
+        }
+    }
 }
 
 /// A set-up scene for a robot of one of the supported joint counts.
@@ -86,6 +109,11 @@ impl AnySetup {
     /// What was changed in the robot's description to make it usable, each naming its link.
     pub fn warnings(&self) -> &[String] {
         crate::with_setup!(self, s => &s.warnings)
+    }
+
+    /// Whether `robot.initial_q` led to the start, and why not if it was given and did not.
+    pub fn start(&self) -> (Start, Option<&str>) {
+        crate::with_setup!(self, s => (s.start, s.start_note.as_deref()))
     }
 
     /// The start configuration, one angle per joint.
@@ -218,43 +246,7 @@ impl<const N: usize> Setup<N> {
             Some(q) => Some(per_joint("robot.initial_q", q, false)?),
             None => None,
         };
-        let target = ToolTarget {
-            position: scene.mechanism.handle,
-            z_axis: scene.grasp.approach,
-        };
-        let criteria = StartCriteria::default();
-        let candidates = start_candidates(&robot, &target, seed.as_ref(), &criteria)
-            .map_err(|failure| start_error(&scene, &robot, seed.is_some(), &criteria, &failure))?;
-        // The best start from which the tool can follow the whole opening.
-        let mut first_failure = None;
-        let mut q0 = None;
-        for (q, _) in &candidates {
-            match follow_opening(&robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
-                Ok(_) => {
-                    q0 = Some(*q);
-                    break;
-                }
-                Err(failure) => {
-                    first_failure.get_or_insert(failure);
-                }
-            }
-        }
-        let Some(q0) = q0 else {
-            let failure = first_failure.expect("at least one start was checked");
-            return Err(InputError::new(
-                &scene.path,
-                "stop.opening",
-                format!(
-                    "the tool cannot follow the opening with the grasp's orientation within the joint limits from \
-                     {}: {failure}",
-                    if seed.is_some() {
-                        "the start robot.initial_q leads to".to_string()
-                    } else {
-                        format!("any of the {} starts that reach the handle", candidates.len())
-                    }
-                ),
-            ));
-        };
+        let (q0, start, start_note) = choose_start(&scene, &robot, seed.as_ref())?;
         Ok(Setup {
             scene,
             robot: Arc::new(robot),
@@ -262,7 +254,79 @@ impl<const N: usize> Setup<N> {
             armature,
             joint_friction,
             q0,
+            start,
+            start_note,
             warnings,
         })
     }
+}
+
+/// The start pose: the first candidate from which the tool can follow the whole
+/// opening. `seed` (`robot.initial_q`) is tried first; when the start it leads to is
+/// poor or cannot follow the opening, the workbench's own candidates are tried, and
+/// the note says why the seed's was not used. Without any that works, the error says
+/// what the closest lacked.
+fn choose_start<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+    seed: Option<&JointVector<N>>,
+) -> Result<(JointVector<N>, Start, Option<String>), InputError> {
+    let Some(seed) = seed else {
+        return Ok((follow_from(scene, robot, None)?, Start::Chosen, None));
+    };
+    let refused = match follow_from(scene, robot, Some(seed)) {
+        Ok(q0) => return Ok((q0, Start::Given, None)),
+        Err(refused) => refused,
+    };
+    let q0 = follow_from(scene, robot, None).map_err(|e| {
+        InputError::new(
+            &scene.path,
+            &e.key,
+            format!("{}; robot.initial_q: {}", e.reason, refused.reason),
+        )
+    })?;
+    let note = format!(
+        "not used: {}; the workbench's own start is used instead",
+        refused.reason
+    );
+    Ok((q0, Start::Chosen, Some(note)))
+}
+
+/// The best start pose from `seed` (or from the workbench's candidates without it)
+/// from which the tool can follow the whole opening.
+fn follow_from<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+    seed: Option<&JointVector<N>>,
+) -> Result<JointVector<N>, InputError> {
+    let target = ToolTarget {
+        position: scene.mechanism.handle,
+        z_axis: scene.grasp.approach,
+    };
+    let criteria = StartCriteria::default();
+    let candidates = start_candidates(robot, &target, seed, &criteria)
+        .map_err(|failure| start_error(scene, robot, seed.is_some(), &criteria, &failure))?;
+    let mut first_failure = None;
+    for (q, _) in &candidates {
+        match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
+            Ok(_) => return Ok(*q),
+            Err(failure) => {
+                first_failure.get_or_insert(failure);
+            }
+        }
+    }
+    let failure = first_failure.expect("at least one start was checked");
+    Err(InputError::new(
+        &scene.path,
+        "stop.opening",
+        format!(
+            "the tool cannot follow the opening with the grasp's orientation within the joint limits from {}: \
+             {failure}",
+            if seed.is_some() {
+                "the start robot.initial_q leads to".to_string()
+            } else {
+                format!("any of the {} starts that reach the handle", candidates.len())
+            }
+        ),
+    ))
 }

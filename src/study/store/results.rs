@@ -201,6 +201,9 @@ pub struct RunRecord {
     /// Speed along d over the last 2 s [m/s], in results that have it.
     #[serde(default)]
     pub final_speed: Option<f64>,
+    /// Estimated pull along d at the end [N], in results that have it.
+    #[serde(default)]
+    pub final_pull: Option<f64>,
 }
 
 /// `results.csv`: the leading keys, the `--json` fields, then the [`RunFacts`].
