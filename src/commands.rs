@@ -210,8 +210,7 @@ pub fn describe(summary: &Summary, revolute: bool) -> String {
             summary.time_to_open.unwrap_or(summary.sim_time)
         ),
         Outcome::Timeout => format!(
-            "timeout after {:.2} s at opening {opening}, the tool still advancing along d at {:.1} mm/s under a \
-             pull of {:.1} N",
+            "timeout after {:.2} s at opening {opening} (speed along d over the last 2 s: {:.1} mm/s, pull {:.1} N)",
             summary.sim_time,
             summary.final_speed * 1e3,
             summary.final_pull
@@ -356,21 +355,28 @@ fn run_prepared<const N: usize>(setup: &Setup<N>, args: &RunArgs, interrupt: &At
 }
 
 /// `mechlab check`: validates every scene.
-pub fn check_command(scenes: &[PathBuf]) -> Exit {
+pub fn check_command(scenes: &[PathBuf], sets: &[String]) -> Exit {
     let mut code = Exit::Done;
     for scene in scenes {
-        match prepare(scene, &[]) {
-            Ok(setup) => emit(&format!(
-                "ok: {} ({}): q0 = [{}]",
-                scene.display(),
-                setup.scene().name,
-                setup
-                    .q0()
-                    .iter()
-                    .map(|q| format!("{q:.4}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )),
+        match parse_overrides(scene, sets).and_then(|o| prepare(scene, &o)) {
+            Ok(setup) => {
+                let path = setup.path();
+                emit(&format!(
+                    "ok: {} ({}): start {}; along the opening: least joint-limit margin {:.3} rad, least \
+                     manipulability {:.4}; q0 = [{}]",
+                    scene.display(),
+                    setup.scene().name,
+                    setup.start().0.name(),
+                    path.limit_margin,
+                    path.manipulability,
+                    setup
+                        .q0()
+                        .iter()
+                        .map(|q| format!("{q:.4}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }
             Err(e) => code = report_input_error(&e),
         }
     }

@@ -59,6 +59,9 @@ enum Command {
     Check {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
+        /// Override a scene key of every scene: KEY=VALUE, VALUE a TOML value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Run the product of the scene's [sweep] table and the --over lists in parallel.
     ///
@@ -202,7 +205,7 @@ fn execute(command: Command) -> Exit {
             record_rate,
             json,
         }),
-        Command::Check { scenes } => commands::check_command(&scenes),
+        Command::Check { scenes, sets } => commands::check_command(&scenes, &sets),
         Command::Sweep {
             scene,
             overs,

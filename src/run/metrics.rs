@@ -249,7 +249,11 @@ impl FinalProgress {
         };
         let oldest = if self.filled < PROGRESS_SAMPLES { 0 } else { self.next };
         let (t0, p0) = self.kept[oldest];
-        let speed = if t > t0 { (position - p0).dot(&d) / (t - t0) } else { 0.0 };
+        let speed = if t > t0 {
+            (position - p0).dot(&d) / (t - t0)
+        } else {
+            0.0
+        };
         (speed, pull)
     }
 }

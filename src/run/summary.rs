@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize, Serializer};
 
-use crate::control::strategy::StrategyKind;
 use super::metrics::PROGRESS_WINDOW_S;
+use crate::control::strategy::StrategyKind;
 use crate::scene::strategy_name;
 
 /// How a run ended.
@@ -20,8 +20,12 @@ pub enum Outcome {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
     StartPose,
-    LatchReleased { opening: f64 },
-    Opened { opening: f64 },
+    LatchReleased {
+        opening: f64,
+    },
+    Opened {
+        opening: f64,
+    },
     /// With the tool's speed along d over the last seconds [m/s] and the pull along d [N].
     Timeout {
         speed: f64,

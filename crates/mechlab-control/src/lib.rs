@@ -17,8 +17,9 @@ use nalgebra::Vector3;
 
 use mechlab_kinematics::JointVector;
 
-/// The most priority levels a controller reports (joint limits, wrench, twist, swing, null space).
-pub const MAX_LEVELS: usize = 5;
+/// The most priority levels a controller reports (joint limits, wrench, twist, swing,
+/// posture, null space).
+pub const MAX_LEVELS: usize = 6;
 
 /// What the robot measures at one control period.
 #[derive(Clone, Copy, Debug, PartialEq)]

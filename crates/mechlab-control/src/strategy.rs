@@ -5,14 +5,14 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
 use super::limits::{Blocked, BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
-use mechlab_kinematics::{JointVector, RobotModel, Vector6, rotation_between};
+use mechlab_kinematics::{JointVector, POSTURE_ZONE, RobotModel, Vector6, posture_direction, rotation_between};
 
 /// Which set-point generator moves q_v.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -236,6 +236,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
         )?)?;
 
         push_orientation(&mut stack, cfg, &self.initial_rotation, d)?;
+        push_posture(&mut stack, &self.model)?;
         push_nullspace(&mut stack, cfg, &self.centre)?;
         stack.diagnostics.level_count = stack.count;
         Ok(*stack.solver.velocity())
@@ -441,6 +442,23 @@ fn push_orientation<const N: usize>(
         }
     }
     Ok(())
+}
+
+/// Gain of the posture task [1/s].
+pub const POSTURE_GAIN: f64 = 1.0;
+
+/// The posture task, below the exploration and the orientation, above task 4: within
+/// [`POSTURE_ZONE`] of a joint limit or a singularity, q_v moves along the posture
+/// direction at [`POSTURE_GAIN`] times its length, in the self-motion the levels
+/// above leave; one row, so that task 4 keeps the rest. Outside the zone no level.
+fn push_posture<const N: usize>(stack: &mut Stack<'_, N>, model: &RobotModel<N>) -> Result<(), ControlError> {
+    let direction = posture_direction(model, &stack.ctx.q_v, &POSTURE_ZONE);
+    let length = direction.norm();
+    if length == 0.0 || !length.is_finite() {
+        return Ok(());
+    }
+    let row = SMatrix::<f64, 1, N>::from_fn(|_, c| direction[c] / length);
+    stack.push_level(&row, &SVector::<f64, 1>::new(POSTURE_GAIN * length), length)
 }
 
 /// Task 4: the remaining degrees of freedom (section III.D), S = I_n.

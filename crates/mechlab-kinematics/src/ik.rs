@@ -6,6 +6,7 @@
 use nalgebra::{Isometry3, Matrix6, SMatrix, Unit, Vector3};
 
 use super::model::{Jacobian, JointVector, RobotModel, Vector6, forward_kinematics, tcp_jacobian};
+use super::posture::{POSTURE_ZONE, posture_direction};
 
 /// Where the tool point should be and where its z axis should point.
 #[derive(Clone, Copy, Debug)]
@@ -129,6 +130,52 @@ fn damped_step<const N: usize>(
     Some(step)
 }
 
+/// One step of [`solve_tool_pose`] with the joints it would push past their bounds
+/// held (their columns out of J), as the controller's joint-limit level holds them,
+/// so that the other joints take up their motion; at most N passes.
+fn held_step<const N: usize>(
+    jac: &Jacobian<N>,
+    error: &Vector6,
+    pull: &JointVector<N>,
+    (q, lower, upper): (&JointVector<N>, &JointVector<N>, &JointVector<N>),
+) -> Option<JointVector<N>> {
+    // Small, so that the centering leaks little into the tool pose (the damped
+    // projector's leak grows with DAMPING^2); near singularities the step cap holds.
+    const DAMPING: f64 = 1e-3;
+    const CENTERING_GAIN: f64 = 0.05;
+    const MAX_JOINT_STEP: f64 = 0.1;
+    let mut held = [false; N];
+    let mut step = JointVector::zeros();
+    for _ in 0..=N {
+        let free = |v: &JointVector<N>| JointVector::<N>::from_fn(|i, _| if held[i] { 0.0 } else { v[i] });
+        let mut j = *jac;
+        for (i, h) in held.iter().enumerate() {
+            if *h {
+                j.column_mut(i).fill(0.0);
+            }
+        }
+        step = free(&damped_step(
+            &j,
+            error,
+            DAMPING,
+            Some((free(pull), CENTERING_GAIN)),
+            MAX_JOINT_STEP,
+        )?);
+        let next = q + step;
+        let mut added = false;
+        for i in 0..N {
+            if !held[i] && (next[i] < lower[i] || next[i] > upper[i]) {
+                held[i] = true;
+                added = true;
+            }
+        }
+        if !added {
+            break;
+        }
+    }
+    Some(step)
+}
+
 /// How [`solve_tool_pose`] iterates.
 #[derive(Clone, Copy, Debug)]
 pub struct PoseIkOptions {
@@ -157,11 +204,6 @@ pub fn solve_tool_pose<const N: usize>(
     target: &Isometry3<f64>,
     options: &PoseIkOptions,
 ) -> Result<JointVector<N>, PoseIkFailure> {
-    // Small, so that the centering leaks little into the tool pose (the damped
-    // projector's leak grows with DAMPING^2); near singularities the step cap holds.
-    const DAMPING: f64 = 1e-3;
-    const CENTERING_GAIN: f64 = 0.05;
-    const MAX_JOINT_STEP: f64 = 0.1;
     let lower = model.lower_limits().add_scalar(options.limit_margin);
     let upper = model.upper_limits().add_scalar(-options.limit_margin);
     let mid = model.mid_range();
@@ -179,8 +221,9 @@ pub fn solve_tool_pose<const N: usize>(
         let mut error = Vector6::zeros();
         error.fixed_rows_mut::<3>(0).copy_from(&position_error);
         error.fixed_rows_mut::<3>(3).copy_from(&rotation_error);
-        let centering = Some((mid - q, CENTERING_GAIN));
-        let Some(step) = damped_step(&jac, &error, DAMPING, centering, MAX_JOINT_STEP) else {
+        // Mid-range and, near a limit or a singularity, the controller's posture task.
+        let pull = mid - q + posture_direction(model, &q, &POSTURE_ZONE);
+        let Some(step) = held_step(&jac, &error, &pull, (&q, &lower, &upper)) else {
             break;
         };
         q = (q + step).sup(&lower).inf(&upper);

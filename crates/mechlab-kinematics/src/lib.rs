@@ -6,6 +6,7 @@
 mod ik;
 mod mesh;
 mod model;
+mod posture;
 mod start;
 
 pub use ik::{
@@ -14,4 +15,5 @@ pub use ik::{
 };
 pub use mesh::TriangleMesh;
 pub use model::*;
+pub use posture::{POSTURE_ZONE, PostureZone, manipulability, posture_direction};
 pub use start::{StartCriteria, StartFailure, StartQuality, start_candidates, start_quality};

@@ -1,10 +1,8 @@
 //! Choosing the start configuration: several inverse-kinematics starts, each
 //! solution scored on its distance from the joint limits and from singularities.
 
-use nalgebra::Matrix6;
-
 use super::ik::{IkFailure, IkOptions, ToolTarget, solve_tool_target};
-use super::model::{JointVector, RobotModel, forward_kinematics, tcp_jacobian};
+use super::model::{JointVector, RobotModel};
 
 /// How a start configuration is judged.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,12 +45,9 @@ impl StartQuality {
 /// The quality of configuration `q`.
 pub fn start_quality<const N: usize>(model: &RobotModel<N>, q: &JointVector<N>) -> StartQuality {
     let (limit_margin, _) = model.least_limit_distance(q);
-    let jacobian = tcp_jacobian(model, &forward_kinematics(model, q));
-    let gram: Matrix6<f64> = jacobian * jacobian.transpose();
-    let manipulability = gram.cholesky().map_or(0.0, |c| c.l_dirty().diagonal().product());
     StartQuality {
         limit_margin,
-        manipulability,
+        manipulability: crate::manipulability(model, q),
     }
 }
 

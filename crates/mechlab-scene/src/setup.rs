@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::reach::{PathOptions, follow_opening};
+use crate::reach::{PathOptions, PathReach, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
@@ -40,6 +40,8 @@ pub struct Setup<const N: usize> {
     pub start: Start,
     /// Why the start `robot.initial_q` leads to was not used, if it was given and not.
     pub start_note: Option<String>,
+    /// How the path check followed the opening from `q0`.
+    pub path: PathReach,
     /// What was changed in the robot's description to make it usable (see
     /// [`mechlab_robot::LoadedArm`]).
     pub warnings: Vec<String>,
@@ -114,6 +116,11 @@ impl AnySetup {
     /// Whether `robot.initial_q` led to the start, and why not if it was given and did not.
     pub fn start(&self) -> (Start, Option<&str>) {
         crate::with_setup!(self, s => (s.start, s.start_note.as_deref()))
+    }
+
+    /// How the path check followed the opening from the start.
+    pub fn path(&self) -> PathReach {
+        crate::with_setup!(self, s => s.path)
     }
 
     /// The start configuration, one angle per joint.
@@ -246,7 +253,7 @@ impl<const N: usize> Setup<N> {
             Some(q) => Some(per_joint("robot.initial_q", q, false)?),
             None => None,
         };
-        let (q0, start, start_note) = choose_start(&scene, &robot, seed.as_ref())?;
+        let (q0, start, start_note, path) = choose_start(&scene, &robot, seed.as_ref())?;
         Ok(Setup {
             scene,
             robot: Arc::new(robot),
@@ -256,6 +263,7 @@ impl<const N: usize> Setup<N> {
             q0,
             start,
             start_note,
+            path,
             warnings,
         })
     }
@@ -270,15 +278,16 @@ fn choose_start<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
     seed: Option<&JointVector<N>>,
-) -> Result<(JointVector<N>, Start, Option<String>), InputError> {
+) -> Result<(JointVector<N>, Start, Option<String>, PathReach), InputError> {
     let Some(seed) = seed else {
-        return Ok((follow_from(scene, robot, None)?, Start::Chosen, None));
+        let (q0, path) = follow_from(scene, robot, None)?;
+        return Ok((q0, Start::Chosen, None, path));
     };
     let refused = match follow_from(scene, robot, Some(seed)) {
-        Ok(q0) => return Ok((q0, Start::Given, None)),
+        Ok((q0, path)) => return Ok((q0, Start::Given, None, path)),
         Err(refused) => refused,
     };
-    let q0 = follow_from(scene, robot, None).map_err(|e| {
+    let (q0, path) = follow_from(scene, robot, None).map_err(|e| {
         InputError::new(
             &scene.path,
             &e.key,
@@ -289,7 +298,17 @@ fn choose_start<const N: usize>(
         "not used: {}; the workbench's own start is used instead",
         refused.reason
     );
-    Ok((q0, Start::Chosen, Some(note)))
+    Ok((q0, Start::Chosen, Some(note), path))
+}
+
+/// The path check's options for `scene`: every joint stays as far inside its limits
+/// as the run needs, half `controller.joint_limit_margin` (where the run ends as
+/// blocked at a limit).
+pub fn path_options(scene: &Scene) -> PathOptions {
+    PathOptions {
+        limit_margin: 0.5 * scene.controller.joint_limit_margin,
+        ..PathOptions::default()
+    }
 }
 
 /// The best start pose from `seed` (or from the workbench's candidates without it)
@@ -298,7 +317,7 @@ fn follow_from<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
     seed: Option<&JointVector<N>>,
-) -> Result<JointVector<N>, InputError> {
+) -> Result<(JointVector<N>, PathReach), InputError> {
     let target = ToolTarget {
         position: scene.mechanism.handle,
         z_axis: scene.grasp.approach,
@@ -306,10 +325,11 @@ fn follow_from<const N: usize>(
     let criteria = StartCriteria::default();
     let candidates = start_candidates(robot, &target, seed, &criteria)
         .map_err(|failure| start_error(scene, robot, seed.is_some(), &criteria, &failure))?;
+    let options = path_options(scene);
     let mut first_failure = None;
     for (q, _) in &candidates {
-        match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
-            Ok(_) => return Ok(*q),
+        match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
+            Ok(path) => return Ok((*q, path)),
             Err(failure) => {
                 first_failure.get_or_insert(failure);
             }
