@@ -8,22 +8,27 @@
 //! Scene i depends only on the seed, i and the classes, not on the count.
 
 use std::collections::BTreeSet;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+use nalgebra::Isometry3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::exit::{Exit, emit};
 use crate::files::{OutputListing, StagedDir};
-use crate::random::{Random, SplitMix64};
+use crate::random::SplitMix64;
 use crate::reach::{PathOptions, follow_opening};
 use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::AnySetup;
 use crate::study::pipeline::StudyError;
+
+mod draw;
+mod text;
+
+use draw::{Mechanism, Placement, geometry};
+use text::{header, scene_text};
 
 /// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
 pub const GENERATE_MANIFEST: &str = "generate.json";
@@ -127,303 +132,6 @@ impl TryFrom<String> for Class {
     fn try_from(name: String) -> Result<Class, String> {
         Class::parse(&name)
     }
-}
-
-/// Where a door's hinge line runs, seen from the arm facing the front.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Hinge {
-    Left,
-    Right,
-    /// A flap or lid: the hinge line horizontal above the handle.
-    Top,
-}
-
-impl Hinge {
-    fn name(self) -> &'static str {
-        match self {
-            Hinge::Left => "left",
-            Hinge::Right => "right",
-            Hinge::Top => "top",
-        }
-    }
-}
-
-/// What the mechanism is: drawn once per scene, never re-drawn.
-#[derive(Clone, Debug)]
-struct Mechanism {
-    class: Class,
-    mass: f64,
-    friction: f64,
-    damping: f64,
-    spring: f64,
-    /// `stop.opening` [m or rad].
-    opening: f64,
-    /// Doors: handle distance from the hinge line [m].
-    radius: f64,
-    hinge: Hinge,
-    /// Sliding doors: slides to the arm's right (else left).
-    slides_right: bool,
-    /// Latched doors: (release [N m], engage [rad]).
-    latch: Option<(f64, f64)>,
-}
-
-/// Beyond `stop.opening` the range leaves this much room before the end stop [m], [rad].
-const PRISMATIC_RANGE_ROOM: f64 = 0.05;
-const REVOLUTE_RANGE_ROOM: f64 = 0.2;
-
-impl Mechanism {
-    fn draw(class: Class, rng: &mut SplitMix64) -> Mechanism {
-        let base = Mechanism {
-            class,
-            mass: rng.uniform(0.2, 5.0),
-            friction: 0.0,
-            damping: 0.0,
-            spring: 0.0,
-            opening: 0.0,
-            radius: 0.0,
-            hinge: Hinge::Left,
-            slides_right: false,
-            latch: None,
-        };
-        let prismatic = |rng: &mut SplitMix64| Mechanism {
-            friction: rng.uniform(0.0, 10.0),
-            damping: rng.uniform(0.0, 5.0),
-            opening: rng.uniform(0.15, 0.35),
-            ..base.clone()
-        };
-        let door = |rng: &mut SplitMix64, hinges: &[Hinge]| Mechanism {
-            friction: rng.uniform(0.0, 3.0),
-            damping: rng.uniform(0.0, 1.0),
-            radius: rng.uniform(0.2, 0.6),
-            hinge: hinges[rng.index(hinges.len())],
-            opening: rng.uniform(50f64.to_radians(), 90f64.to_radians()),
-            ..base.clone()
-        };
-        match class {
-            Class::Drawer => {
-                let drawer = prismatic(rng);
-                let spring = if rng.chance(1.0 / 3.0) {
-                    rng.uniform(5.0, 40.0)
-                } else {
-                    0.0
-                };
-                Mechanism { spring, ..drawer }
-            }
-            Class::SlidingDoor => Mechanism {
-                slides_right: rng.chance(0.5),
-                ..prismatic(rng)
-            },
-            Class::Door => door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top]),
-            Class::LatchedDoor => Mechanism {
-                latch: Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05))),
-                ..door(rng, &[Hinge::Left, Hinge::Right])
-            },
-        }
-    }
-
-    fn revolute(&self) -> bool {
-        self.radius > 0.0
-    }
-}
-
-/// Where the mechanism stands and how the arm grasps it: re-drawn until reachable.
-#[derive(Clone, Debug)]
-struct Placement {
-    /// Handle: azimuth about the base axis [rad], distance from the shoulder [m],
-    /// elevation seen from the shoulder [rad].
-    azimuth: f64,
-    distance: f64,
-    elevation: f64,
-    /// The front's normal turned this far from facing the base axis, about z [rad].
-    yaw: f64,
-    /// Drawers: the opening direction raised this far above horizontal [rad].
-    tilt: f64,
-    /// The approach this far off minus the handle normal [rad], towards `approach_turn`.
-    approach_off: f64,
-    approach_turn: f64,
-}
-
-impl Placement {
-    fn draw(mechanism: &Mechanism, rng: &mut SplitMix64) -> Placement {
-        Placement {
-            azimuth: rng.uniform(-180f64.to_radians(), 180f64.to_radians()),
-            distance: rng.uniform(0.4, 0.95),
-            elevation: rng.uniform(-30f64.to_radians(), 45f64.to_radians()),
-            yaw: rng.uniform(-60f64.to_radians(), 60f64.to_radians()),
-            tilt: if mechanism.class == Class::Drawer {
-                rng.uniform(-45f64.to_radians(), 45f64.to_radians())
-            } else {
-                0.0
-            },
-            approach_off: rng.uniform(0.0, 30f64.to_radians()),
-            approach_turn: rng.uniform(0.0, std::f64::consts::TAU),
-        }
-    }
-}
-
-/// The geometry a mechanism and its placement give, in world coordinates.
-struct Geometry {
-    handle: Vector3<f64>,
-    /// Opening direction (prismatic) or hinge axis (revolute).
-    axis: Unit<Vector3<f64>>,
-    hinge: Option<Vector3<f64>>,
-    approach: Unit<Vector3<f64>>,
-    /// The handle normal: out of the front, towards the arm.
-    normal: Unit<Vector3<f64>>,
-}
-
-fn geometry(m: &Mechanism, p: &Placement) -> Geometry {
-    let z = Vector3::z();
-    let horizontal = p.distance * p.elevation.cos();
-    let handle = Vector3::new(
-        horizontal * p.azimuth.cos(),
-        horizontal * p.azimuth.sin(),
-        SHOULDER_HEIGHT + p.distance * p.elevation.sin(),
-    );
-    let facing = Vector3::new(-p.azimuth.cos(), -p.azimuth.sin(), 0.0);
-    let front = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw) * facing;
-    // The arm's right, looking at the front.
-    let right = z.cross(&front).normalize();
-    let normal = Unit::new_normalize(front * p.tilt.cos() + z * p.tilt.sin());
-    let (axis, hinge) = if m.revolute() {
-        let (hinge, line) = match m.hinge {
-            Hinge::Left => (handle - right * m.radius, z),
-            Hinge::Right => (handle + right * m.radius, z),
-            Hinge::Top => (handle + z * m.radius, right),
-        };
-        // Opening (positive rotation) moves the handle out along the normal.
-        let sign = line.cross(&(handle - hinge)).dot(&normal).signum();
-        (Unit::new_normalize(line * sign), Some(hinge))
-    } else if m.class == Class::SlidingDoor {
-        (Unit::new_normalize(if m.slides_right { right } else { -right }), None)
-    } else {
-        (normal, None)
-    };
-    // The handle's normal: out of the front, or for a sliding door gripped at its edge,
-    // the sliding direction. The approach leans off it towards `approach_turn`.
-    let (grip, across) = if m.class == Class::SlidingDoor {
-        (axis.into_inner(), normal.into_inner())
-    } else {
-        (normal.into_inner(), right)
-    };
-    let off = across * p.approach_turn.cos() + grip.cross(&across) * p.approach_turn.sin();
-    let approach = Unit::new_normalize(-grip * p.approach_off.cos() + off * p.approach_off.sin());
-    Geometry {
-        handle,
-        axis,
-        hinge,
-        approach,
-        normal,
-    }
-}
-
-/// `[x, y, z]` with `digits` decimals (no negative zeros).
-fn vector(v: &Vector3<f64>, digits: usize) -> String {
-    let round = |x: f64| {
-        let scale = 10f64.powi(digits as i32);
-        (x * scale).round() / scale + 0.0
-    };
-    format!(
-        "[{:.digits$}, {:.digits$}, {:.digits$}]",
-        round(v.x),
-        round(v.y),
-        round(v.z)
-    )
-}
-
-/// The scene file's text. It has no `initial_q`: the workbench chooses the start.
-fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) -> String {
-    let mut t = String::new();
-    let _ = writeln!(t, "{header}class = \"{}\"\nname = \"{name}\"", m.class);
-    let travel = if m.revolute() { m.opening * m.radius } else { m.opening };
-    let _ = writeln!(t, "\n[sim]\nduration = {:.1}", BREAKAWAY_S + travel / MEAN_SPEED);
-    let _ = writeln!(t, "\n[robot]\nstiffness = {STIFFNESS:.1}");
-    let kind = if m.revolute() { "revolute" } else { "prismatic" };
-    let _ = writeln!(t, "\n[mechanism]\nkind = \"{kind}\"\naxis = {}", vector(&g.axis, 6));
-    if let Some(hinge) = g.hinge {
-        let _ = writeln!(t, "hinge = {}", vector(&hinge, 4));
-    }
-    let room = if m.revolute() {
-        REVOLUTE_RANGE_ROOM
-    } else {
-        PRISMATIC_RANGE_ROOM
-    };
-    let _ = writeln!(
-        t,
-        "handle = {}\nmass = {:.3}\nrange = [0.0, {:.4}]\nfriction = {:.3}\ndamping = {:.3}\nspring = {:.3}",
-        vector(&g.handle, 4),
-        m.mass,
-        m.opening + room,
-        m.friction,
-        m.damping,
-        m.spring
-    );
-    if let Some((release, engage)) = m.latch {
-        let _ = writeln!(t, "\n[mechanism.latch]\nrelease = {release:.3}\nengage = {engage:.4}");
-    }
-    let _ = writeln!(t, "\n[grasp]\napproach = {}", vector(&g.approach, 6));
-    // The first guess: straight back out of the handle, never the true tangent.
-    let _ = writeln!(
-        t,
-        "\n[controller.estimator]\nkind = \"velocity_filter\"\ndirection = {}",
-        vector(&-g.approach.into_inner(), 6)
-    );
-    let _ = writeln!(t, "\n[stop]\nopening = {:.4}", m.opening);
-    t
-}
-
-/// The header comment: class, the mechanism's draws and the placement's.
-fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &Geometry, attempts: usize) -> String {
-    let deg = f64::to_degrees;
-    let mut h = format!(
-        "# Generated by `mechlab generate --seed {seed}` (mechlab {}), scene {index}: class {}.\n",
-        env!("CARGO_PKG_VERSION"),
-        m.class
-    );
-    let what = match m.class {
-        Class::Drawer => format!(
-            "opening {:.3} m along the handle normal; mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m, \
-             return spring {:.3} N/m",
-            m.opening, m.mass, m.friction, m.damping, m.spring
-        ),
-        Class::SlidingDoor => format!(
-            "slides {:.3} m to the arm's {}, gripped at its edge (the handle normal is the sliding direction); \
-             mass {:.3} kg, friction {:.3} N, damping {:.3} N s/m",
-            m.opening,
-            if m.slides_right { "right" } else { "left" },
-            m.mass,
-            m.friction,
-            m.damping
-        ),
-        Class::Door | Class::LatchedDoor => format!(
-            "hinge {}, handle {:.3} m from it, opening {:.1} deg; mass {:.3} kg, friction {:.3} N m, damping {:.3} N m \
-             s/rad{}",
-            m.hinge.name(),
-            m.radius,
-            deg(m.opening),
-            m.mass,
-            m.friction,
-            m.damping,
-            m.latch
-                .map(|(release, engage)| format!("; latch releases at {release:.3} N m within {engage:.4} rad"))
-                .unwrap_or_default()
-        ),
-    };
-    let _ = writeln!(h, "# Mechanism (drawn once): {what}.");
-    let _ = writeln!(
-        h,
-        "# Placement (draw {attempts}): handle at azimuth {:.1} deg, {:.3} m from the shoulder at elevation \
-         {:.1} deg; front turned {:.1} deg from facing the base, tilted {:.1} deg; approach {:.1} deg off the handle normal \
-         {}.",
-        deg(p.azimuth),
-        p.distance,
-        deg(p.elevation),
-        deg(p.yaw),
-        deg(p.tilt),
-        deg(p.approach_off),
-        vector(&g.normal, 3)
-    );
-    h
 }
 
 /// A placed scene: its file text and how many placements were drawn.
