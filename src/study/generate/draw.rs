@@ -58,6 +58,11 @@ const SEEDED_SHARE: f64 = 0.25;
 /// A drawer's weight along its opening direction is at most this [N]: the tilt is
 /// drawn within the angle that keeps it so (45 deg at most).
 pub(super) const MAX_WEIGHT_ALONG: f64 = 10.0;
+/// A latch lets go at a pull on the handle of at least this [N] ...
+const LATCH_LEAST_PULL: f64 = 4.0;
+/// ... and at most this less the hinge's friction at the handle (at least 1 N above
+/// the least), within the 25 N the default blocked budget spends without motion.
+const LATCH_MOST_PULL: f64 = 20.0;
 /// Gravity's magnitude in the generated scenes [m/s^2].
 const GRAVITY: f64 = 9.81;
 
@@ -111,10 +116,15 @@ impl Mechanism {
                 ..prismatic(rng, 10.0)
             },
             Class::Door => door(rng, &[Hinge::Left, Hinge::Right, Hinge::Top, Hinge::Bottom]),
-            Class::LatchedDoor => Mechanism {
-                latch: Some((rng.uniform(1.0, 8.0), rng.uniform(0.02, 0.05))),
-                ..door(rng, &[Hinge::Left, Hinge::Right])
-            },
+            Class::LatchedDoor => {
+                let door = door(rng, &[Hinge::Left, Hinge::Right]);
+                let most = (LATCH_MOST_PULL - door.friction / door.radius).max(LATCH_LEAST_PULL + 1.0);
+                let release = rng.uniform(LATCH_LEAST_PULL, most) * door.radius;
+                Mechanism {
+                    latch: Some((release, rng.uniform(0.02, 0.05))),
+                    ..door
+                }
+            }
         }
     }
 
@@ -218,4 +228,3 @@ pub(super) fn geometry(m: &Mechanism, p: &Placement) -> Geometry {
         normal,
     }
 }
-

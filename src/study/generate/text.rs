@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use nalgebra::Vector3;
 
-use super::draw::{Geometry, Mechanism, Placement, PRISMATIC_RANGE_ROOM, REVOLUTE_RANGE_ROOM};
+use super::draw::{Geometry, Mechanism, PRISMATIC_RANGE_ROOM, Placement, REVOLUTE_RANGE_ROOM};
 use super::{BREAKAWAY_S, Class, MEAN_SPEED, STIFFNESS};
 
 /// `[x, y, z]` with `digits` decimals (no negative zeros).
@@ -105,7 +105,11 @@ pub(super) fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &
                 .unwrap_or_default()
         ),
     };
-    let seed = if m.initial_q.is_some() { "; with a user-style robot.initial_q" } else { "" };
+    let seed = if m.initial_q.is_some() {
+        "; with a user-style robot.initial_q"
+    } else {
+        ""
+    };
     let _ = writeln!(h, "# Mechanism (drawn once): {what}{seed}.");
     let _ = writeln!(
         h,
@@ -122,4 +126,3 @@ pub(super) fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &
     );
     h
 }
-
