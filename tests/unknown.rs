@@ -123,23 +123,29 @@ fn a_scene_without_initial_q_gets_a_start_pose_and_opens() {
 }
 
 #[test]
-fn an_initial_q_whose_start_sits_on_a_joint_limit_is_refused_naming_it() {
+fn an_initial_q_whose_start_sits_on_a_joint_limit_is_replaced_by_a_chosen_start_that_opens() {
     // Joint 7 turns the tool about its own z axis, which the start pose leaves free:
-    // seeded on its limit, the start stays there.
+    // seeded on its limit, the seed's start stays there, so the workbench's own is used.
     let path = common::scene("drawer_vertical.toml");
-    let (code, _, stderr) = common::mechlab(&[
+    let (code, stdout, stderr) = common::mechlab(&[
         "run",
         path.to_str().unwrap(),
         "--set",
         "robot.initial_q=[0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 2.967]",
+        "--json",
     ]);
-    assert_eq!(code, 2, "{stderr}");
+    assert_eq!(code, 0, "{stderr}");
     let expected = format!(
-        "error: {}: robot.initial_q: the start it leads to lies ",
+        "note: {}: robot.initial_q: not used: the start it leads to lies ",
         path.display()
     );
     assert!(stderr.starts_with(&expected), "{stderr}");
     assert!(stderr.contains("joint 7 (lwr_a6)"), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(summary["start"], "chosen", "{summary}");
+    assert_eq!(summary["outcome"], "opened", "{summary}");
+    let q7 = summary["q0"][6].as_f64().unwrap();
+    assert!(q7 < 2.967 - 0.05, "joint 7 starts at {q7}");
 }
 
 #[test]
