@@ -92,3 +92,32 @@ fn check_takes_set_and_prints_the_start_margin_and_manipulability() {
     let (_, given, _) = common::mechlab(&["check", path.to_str().unwrap()]);
     assert!(given.contains("start given;"), "{given}");
 }
+
+#[test]
+fn a_gravity_opened_drawer_is_held_from_the_first_step() {
+    use mechlab::run::{Run, Stepped};
+    let s = common::seven(mechlab::commands::prepare(&scene("gravity_drawer.toml"), &[]).unwrap());
+    // The drawer's weight along its opening: 4 kg x g x sin(37 deg).
+    let load = 4.0 * 9.81 * 0.6;
+    let mut run = Run::new(&s);
+    let (mut first, mut outcome) = (0.0f64, None);
+    while outcome.is_none() {
+        let Stepped { sample, end, .. } = run.advance();
+        if sample.t < 0.1 {
+            first = first.max(sample.f_meas.norm());
+        }
+        outcome = end.map(|(o, _)| o);
+    }
+    assert!(first < 2.0 * load, "{first} N in the first 0.1 s against a static load of {load} N");
+    assert_eq!(outcome, Some(mechlab::run::Outcome::Opened));
+}
+
+#[test]
+fn a_hinged_cabinet_beside_the_base_with_the_elbow_near_its_limit_at_the_start_opens() {
+    let s = common::seven(mechlab::commands::prepare(&scene("side_cabinet.toml"), &[]).unwrap());
+    let elbow = &s.robot.joints[3];
+    let clearance = (s.q0[3] - elbow.lower).min(elbow.upper - s.q0[3]);
+    assert!(clearance < 0.15, "the elbow starts {clearance} rad from its limit");
+    let summary = mechlab::run::run(&s, &mut mechlab::run::NoObserver, None).unwrap();
+    assert_eq!(summary.outcome, mechlab::run::Outcome::Opened, "{summary:?}");
+}
