@@ -220,14 +220,15 @@ fn the_distribution_covers_every_class_and_its_ranges() {
     );
     let values = |class: &str, key: &str| -> Vec<f64> { by_class[class].iter().map(|s| number(s, key)).collect() };
     for class in by_class.keys() {
-        covers(&format!("{class} mass"), &values(class, "mechanism.mass"), 0.2, 5.0);
+        let most = if class == "drawer" { 10.0 } else { 5.0 };
+        covers(&format!("{class} mass"), &values(class, "mechanism.mass"), 0.2, most);
     }
-    for class in ["drawer", "sliding_door"] {
+    for (class, most) in [("drawer", 15.0), ("sliding_door", 10.0)] {
         covers(
             &format!("{class} friction"),
             &values(class, "mechanism.friction"),
             0.0,
-            10.0,
+            most,
         );
         covers(
             &format!("{class} damping"),
@@ -251,12 +252,15 @@ fn the_distribution_covers_every_class_and_its_ranges() {
             90f64.to_radians(),
         );
     }
-    covers(
-        "latch release",
-        &values("latched_door", "mechanism.latch.release"),
-        1.0,
-        8.0,
-    );
+    // A latch lets go at a pull of 4 to 20 N at the handle (less the hinge's friction there).
+    let pulls: Vec<f64> = by_class["latched_door"]
+        .iter()
+        .map(|s| {
+            let lever = vector(&s["mechanism"]["handle"]) - vector(&s["mechanism"]["hinge"]);
+            number(s, "mechanism.latch.release") / lever.norm()
+        })
+        .collect();
+    covers("latch release pull [N]", &pulls, 4.0, 20.0);
     assert!(by_class["door"].iter().all(|s| s["mechanism"].get("latch").is_none()));
     // Return springs: some drawers have one, in its range, and some have none.
     let springs = values("drawer", "mechanism.spring");
@@ -270,13 +274,18 @@ fn the_distribution_covers_every_class_and_its_ranges() {
     assert!(values("sliding_door", "mechanism.spring").iter().all(|k| *k == 0.0));
 
     let unit = |s: &toml::Value, key: &str| vector(&s["mechanism"][key]).normalize();
-    // Drawers open in any direction, from 45 deg down to 45 deg up.
+    // Drawers open in any direction, from 45 deg down to 45 deg up, with at most 10 N
+    // of their weight along the opening.
     let tilts: Vec<f64> = by_class["drawer"]
         .iter()
         .map(|s| unit(s, "axis").z.asin().to_degrees())
         .collect();
     covers("drawer tilt [deg]", &tilts, -45.0, 45.0);
-    // Doors: hinges left, right (vertical axis) and top (horizontal); radius 0.2-0.6 m.
+    for s in &by_class["drawer"] {
+        let along = number(s, "mechanism.mass") * 9.81 * unit(s, "axis").z.abs();
+        assert!(along <= 10.0 + 1e-3, "{along} N of weight along a drawer's opening");
+    }
+    // Doors: hinges left, right (vertical axis), top and bottom (horizontal); radius 0.2-0.6 m.
     let mut horizontal_hinges = 0;
     for class in ["door", "latched_door"] {
         let mut radii = Vec::new();
@@ -294,12 +303,12 @@ fn the_distribution_covers_every_class_and_its_ranges() {
         covers(&format!("{class} radius"), &radii, 0.2, 0.6);
     }
     assert!(
-        (8..=28).contains(&horizontal_hinges),
-        "{horizontal_hinges} of 50 doors hinge at the top"
+        (15..=35).contains(&horizontal_hinges),
+        "{horizontal_hinges} of 50 doors hinge at the top or bottom"
     );
     for text in files(&out).values().filter(|t| t.contains("class door.")) {
         assert!(
-            ["hinge left", "hinge right", "hinge top"]
+            ["hinge left", "hinge right", "hinge top", "hinge bottom"]
                 .iter()
                 .any(|h| text.contains(h))
         );
