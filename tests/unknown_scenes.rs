@@ -87,7 +87,10 @@ fn check_takes_set_and_prints_the_start_margin_and_manipulability() {
         "robot.initial_q=[0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 2.967]",
     ]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("start chosen; along the opening: least joint-limit margin "), "{stdout}");
+    assert!(
+        stdout.contains("start chosen; along the opening: least joint-limit margin "),
+        "{stdout}"
+    );
     assert!(stdout.contains("least manipulability "), "{stdout}");
     let (_, given, _) = common::mechlab(&["check", path.to_str().unwrap()]);
     assert!(given.contains("start given;"), "{given}");
@@ -108,7 +111,10 @@ fn a_gravity_opened_drawer_is_held_from_the_first_step() {
         }
         outcome = end.map(|(o, _)| o);
     }
-    assert!(first < 2.0 * load, "{first} N in the first 0.1 s against a static load of {load} N");
+    assert!(
+        first < 2.0 * load,
+        "{first} N in the first 0.1 s against a static load of {load} N"
+    );
     assert_eq!(outcome, Some(mechlab::run::Outcome::Opened));
 }
 

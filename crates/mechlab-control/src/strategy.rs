@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
@@ -348,8 +348,9 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
     }
 }
 
-/// How fast the exploration raises its pull: eq. 12's kappa while the tool advances
-/// along d at `min_speed` or faster; below it the rate grows by e every
+/// How fast the exploration raises its pull: eq. 12's kappa until the tool has
+/// advanced `blocked.travel` along d (breaking free is eq. 12's) and while it
+/// advances at `min_speed` or faster; slower, the rate grows by e every
 /// [`PULL_RATE_TIME`] up to the rate that spends the blocked budget in
 /// [`BUDGET_TIME`], and falls back towards kappa as fast once the tool is quicker.
 /// The tool's speed along d is low-passed over [`PULL_RATE_TIME`].
@@ -357,6 +358,8 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
 struct PullRate {
     kappa: f64,
     speed: f64,
+    /// How far the tool has advanced along d since the start [m].
+    advanced: f64,
 }
 
 /// Time constant of [`PullRate`]'s speed filter and of its rise and fall [s].
@@ -369,6 +372,7 @@ impl PullRate {
         PullRate {
             kappa: config.kappa,
             speed: 0.0,
+            advanced: 0.0,
         }
     }
 
@@ -383,6 +387,10 @@ impl PullRate {
         }
         let alpha = 1.0 - (-config.dt / PULL_RATE_TIME).exp();
         self.speed += (along - self.speed) * alpha;
+        self.advanced += along * config.dt;
+        if self.advanced < config.blocked.travel {
+            return;
+        }
         let fastest = config.kappa.max(config.blocked.pull_rise / BUDGET_TIME);
         let factor = (config.dt / PULL_RATE_TIME).exp();
         self.kappa = if self.speed < config.min_speed {
@@ -448,17 +456,17 @@ fn push_orientation<const N: usize>(
 pub const POSTURE_GAIN: f64 = 1.0;
 
 /// The posture task, below the exploration and the orientation, above task 4: within
-/// [`POSTURE_ZONE`] of a joint limit or a singularity, q_v moves along the posture
-/// direction at [`POSTURE_GAIN`] times its length, in the self-motion the levels
-/// above leave; one row, so that task 4 keeps the rest. Outside the zone no level.
+/// [`POSTURE_ZONE`] of a joint limit or a singularity, a joint-rate task (S = I_n)
+/// asks for [`POSTURE_GAIN`] times the posture direction, so q_v moves by its
+/// projection into the self-motion the levels above leave (never faster than
+/// asked). Outside the zone there is no level and task 4 has the self-motion.
 fn push_posture<const N: usize>(stack: &mut Stack<'_, N>, model: &RobotModel<N>) -> Result<(), ControlError> {
     let direction = posture_direction(model, &stack.ctx.q_v, &POSTURE_ZONE);
     let length = direction.norm();
     if length == 0.0 || !length.is_finite() {
         return Ok(());
     }
-    let row = SMatrix::<f64, 1, N>::from_fn(|_, c| direction[c] / length);
-    stack.push_level(&row, &SVector::<f64, 1>::new(POSTURE_GAIN * length), length)
+    stack.push_level(&SMatrix::<f64, N, N>::identity(), &(direction * POSTURE_GAIN), length)
 }
 
 /// Task 4: the remaining degrees of freedom (section III.D), S = I_n.
