@@ -21,7 +21,7 @@ pub use sample::{StepSample, perpendicular};
 pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
-use metrics::{GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
+use metrics::{FinalProgress, GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
 use stop::{Judged, rules};
 
 use crate::control::Controller;
@@ -39,6 +39,7 @@ pub struct Monitors<const N: usize> {
     moment: HandleMoment,
     saturation: Saturation<N>,
     latch: LatchRelease,
+    progress: FinalProgress,
 }
 
 impl<const N: usize> Monitors<N> {
@@ -55,6 +56,7 @@ impl<const N: usize> Monitors<N> {
             moment: HandleMoment::new(model.force_window),
             saturation: Saturation::default(),
             latch: LatchRelease::new(scene.mechanism.latch.map(|l| l.engage)),
+            progress: FinalProgress::default(),
         }
     }
 
@@ -70,6 +72,7 @@ impl<const N: usize> Monitors<N> {
         self.perpendicular.observe(sample);
         self.orientation.observe(sample);
         self.grasp.observe(sample);
+        self.progress.observe(sample);
         self.moment.observe(sample);
         self.saturation.observe(&report.saturated);
         let event = self.latch.observe(state.sensed.mechanism.position);
@@ -79,6 +82,7 @@ impl<const N: usize> Monitors<N> {
             after: &state.sensed,
             grasp_force: self.grasp.current(),
             saturation: &self.saturation,
+            progress: self.progress.at_end(),
             t: state.time(model.dt),
         };
         (event, rules().iter().find_map(|rule| rule.check(&judged)))
@@ -96,6 +100,7 @@ impl<const N: usize> Monitors<N> {
         let steps = state.steps.max(1) as f64;
         let sim_time = state.time(model.dt);
         let (rms_est, rms_meas) = self.perpendicular.rms(steps);
+        let (final_speed, final_pull) = self.progress.at_end();
         let orientation = self.orientation.rms(steps);
         Summary {
             scene: scene.name.clone(),
@@ -115,6 +120,9 @@ impl<const N: usize> Monitors<N> {
             rms_handle_moment: self.moment.rms(steps),
             peak_handle_moment: self.moment.peak(),
             rms_orientation_error_virtual: orientation.map(|o| o.1),
+            start: model.setup.start.name(),
+            final_speed,
+            final_pull,
             q0: model.setup.q0.iter().copied().collect(),
         }
     }

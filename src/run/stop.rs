@@ -6,7 +6,7 @@ use crate::control::ControlError;
 use crate::control::limits::Blocked;
 use crate::error::{rounded, shown};
 use crate::robot::RobotModel;
-use crate::setup::{DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, RunModel, SATURATION_LIMIT_S};
+use crate::setup::{DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, PULL_BOUND, RunModel, SATURATION_LIMIT_S};
 
 /// What the stop rules judge a step by.
 pub struct Judged<'a, const N: usize> {
@@ -17,6 +17,8 @@ pub struct Judged<'a, const N: usize> {
     /// The windowed grasp force [N].
     pub grasp_force: f64,
     pub saturation: &'a Saturation<N>,
+    /// The tool's speed along d over the last seconds [m/s] and the pull along d [N].
+    pub progress: (f64, f64),
     /// Time after the step [s].
     pub t: f64,
 }
@@ -146,7 +148,8 @@ struct Timeout;
 
 impl<const N: usize> StopRule<N> for Timeout {
     fn check(&self, step: &Judged<N>) -> Option<End> {
-        (step.t >= step.model.stop.timeout_at).then_some((Outcome::Timeout, Event::Timeout))
+        let (speed, pull) = step.progress;
+        (step.t >= step.model.stop.timeout_at).then_some((Outcome::Timeout, Event::Timeout { speed, pull }))
     }
 }
 
@@ -169,6 +172,12 @@ fn blocked_reason<const N: usize>(blocked: &Blocked, model: &RobotModel<N>) -> S
                 rounded(pull, 1)
             )
         }
+        Blocked::ForceBound { pull, bound } => format!(
+            "blocked: the force the robot exerts reached {} N, the exploration's bound of {} N ({PULL_BOUND} of \
+             stop.max_force)",
+            rounded(pull, 1),
+            rounded(bound, 1)
+        ),
         Blocked::NoProgress { pull, seconds } => {
             format!(
                 "blocked: the tool has not advanced along d for {seconds:.2} s while the force rose to {} N",

@@ -9,10 +9,10 @@ use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
-use super::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
+use super::limits::{Blocked, BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
-use mechlab_kinematics::{JointVector, RobotModel, Vector6, rotation_between};
+use mechlab_kinematics::{JointVector, POSTURE_ZONE, RobotModel, Vector6, posture_direction, rotation_between};
 
 /// Which set-point generator moves q_v.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,6 +63,12 @@ pub struct StrategyConfig<const N: usize> {
     pub stiffness: JointVector<N>,
     /// Exploration rate kappa [N/s].
     pub kappa: f64,
+    /// Least tool speed along d [m/s]: below it the pull rate rises above kappa
+    /// (see [`PullRate`]); 0 keeps eq. 12's kappa.
+    pub min_speed: f64,
+    /// The largest force the exploration may ask for or build up [N]: reaching it ends
+    /// the exploration as blocked.
+    pub max_pull: f64,
     pub orientation: OrientationMode,
     /// Orientation gain Lambda_2, Lambda_3 (eq. 11: lambda) [1/s].
     pub orientation_gain: f64,
@@ -138,6 +144,7 @@ pub struct ConstrainedManipulation<const N: usize> {
     held: Option<(usize, bool)>,
     /// The pull along d the exploration has built up, sigma_1d . d of the last tick [N].
     pull: Option<f64>,
+    rate: PullRate,
     diagnostics: Diagnostics,
 }
 
@@ -158,6 +165,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
             t: 0.0,
             held: None,
             pull: None,
+            rate: PullRate::new(&config),
             initial_rotation,
             config,
             model,
@@ -186,11 +194,13 @@ impl<const N: usize> ConstrainedManipulation<N> {
     /// that follows the command to within its tick-to-tick noise). Eq. 12 alone keeps
     /// whatever the estimate gains between ticks, so a mechanism that speeds up (a latch
     /// letting go) would be pulled ever harder (docs/controller.md).
+    /// The rate is [`PullRate`]'s, kappa unless the tool creeps; the pull never passes
+    /// `max_pull`.
     fn exploration_pull(&mut self, force: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
         let estimated = d.dot(force);
-        let step = self.config.dt * self.config.kappa;
+        let step = self.config.dt * self.rate.kappa();
         let built = self.pull.map_or(estimated, |last| estimated.min(last + step));
-        let pull = built + step;
+        let pull = (built + step).min(self.config.max_pull);
         self.pull = Some(pull);
         pull
     }
@@ -233,6 +243,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
         )?)?;
 
         push_orientation(&mut stack, cfg, &self.initial_rotation, d)?;
+        push_posture(&mut stack, &self.model)?;
         push_nullspace(&mut stack, cfg, &self.centre)?;
         stack.diagnostics.level_count = stack.count;
         Ok(*stack.solver.velocity())
@@ -303,6 +314,7 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         debug_assert!(ctx.q == measured.q && ctx.q_v == *q_v, "kinematics of another state");
         let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
+        self.rate.update(tool_velocity.dot(&d), &self.config);
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
         // The force the robot exerts: the pull along d, or anything else it turns into
@@ -313,6 +325,12 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
             .update(self.t, &ctx.tcp.translation.vector, &d, pull, self.held)
         {
             return Err(ControlError::Blocked(blocked));
+        }
+        if pull >= self.config.max_pull {
+            return Err(ControlError::Blocked(Blocked::ForceBound {
+                pull,
+                bound: self.config.max_pull,
+            }));
         }
         if let Some(joint) = limit_reached(&self.model, &self.config.joint_limits, &measured.q) {
             return Err(ControlError::Blocked(self.progress.blocked_now(
@@ -341,6 +359,59 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
 /// offset undone, `rotation * goal_offset^-1`.
 pub fn regulated(rotation: &UnitQuaternion<f64>, goal_offset: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
     rotation * goal_offset.inverse()
+}
+
+/// How fast the exploration raises its pull: eq. 12's kappa until the tool has
+/// advanced `blocked.travel` along d (breaking free is eq. 12's) and while it
+/// advances at `min_speed` or faster; slower, the rate grows by e every
+/// [`PULL_RATE_TIME`] up to the rate that spends the blocked budget in
+/// [`BUDGET_TIME`], and falls back towards kappa as fast once the tool is quicker.
+/// The tool's speed along d is low-passed over [`PULL_RATE_TIME`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PullRate {
+    kappa: f64,
+    speed: f64,
+    /// How far the tool has advanced along d since the start [m].
+    advanced: f64,
+}
+
+/// Time constant of [`PullRate`]'s speed filter and of its rise and fall [s].
+pub const PULL_RATE_TIME: f64 = 1.0;
+/// The raised pull rate spends the blocked budget (`blocked.pull_rise`) in no less than this [s].
+pub const BUDGET_TIME: f64 = 0.25;
+
+impl PullRate {
+    fn new<const N: usize>(config: &StrategyConfig<N>) -> Self {
+        PullRate {
+            kappa: config.kappa,
+            speed: 0.0,
+            advanced: 0.0,
+        }
+    }
+
+    fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// One tick with the tool's speed along d `along` [m/s].
+    fn update<const N: usize>(&mut self, along: f64, config: &StrategyConfig<N>) {
+        if config.min_speed <= 0.0 || !along.is_finite() {
+            return;
+        }
+        let alpha = 1.0 - (-config.dt / PULL_RATE_TIME).exp();
+        self.speed += (along - self.speed) * alpha;
+        self.advanced += along * config.dt;
+        if self.advanced < config.blocked.travel {
+            return;
+        }
+        let fastest = config.kappa.max(config.blocked.pull_rise / BUDGET_TIME);
+        let factor = (config.dt / PULL_RATE_TIME).exp();
+        self.kappa = if self.speed < config.min_speed {
+            (self.kappa * factor).min(fastest)
+        } else {
+            (self.kappa / factor).max(config.kappa)
+        };
+    }
 }
 
 /// Orientation whose rotation about z_ee is the start's: the start orientation
@@ -393,6 +464,23 @@ fn push_orientation<const N: usize>(
         }
     }
     Ok(())
+}
+
+/// Gain of the posture task [1/s].
+pub const POSTURE_GAIN: f64 = 1.0;
+
+/// The posture task, below the exploration and the orientation, above task 4: within
+/// [`POSTURE_ZONE`] of a joint limit or a singularity, a joint-rate task (S = I_n)
+/// asks for [`POSTURE_GAIN`] times the posture direction, so q_v moves by its
+/// projection into the self-motion the levels above leave (never faster than
+/// asked). Outside the zone there is no level and task 4 has the self-motion.
+fn push_posture<const N: usize>(stack: &mut Stack<'_, N>, model: &RobotModel<N>) -> Result<(), ControlError> {
+    let direction = posture_direction(model, &stack.ctx.q_v, &POSTURE_ZONE);
+    let length = direction.norm();
+    if length == 0.0 || !length.is_finite() {
+        return Ok(());
+    }
+    stack.push_level(&SMatrix::<f64, N, N>::identity(), &(direction * POSTURE_GAIN), length)
 }
 
 /// Task 4: the remaining degrees of freedom (section III.D), S = I_n.

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::reach::{PathOptions, follow_opening};
+use crate::reach::{PathOptions, PathReach, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
@@ -19,7 +19,7 @@ use mechlab_robot::{
 mod model;
 pub use model::{
     BLOCKED_HELD_TIME_S, DIVERGENCE_RATE_FACTOR, FORCE_WINDOW_S, JOINT_LIMIT_GAIN, LEVEL_PINV, OPENING_TOLERANCE,
-    RunModel, SATURATION_LIMIT_S, SETTLE_TIME_S, StopRules,
+    PULL_BOUND, RunModel, SATURATION_LIMIT_S, SETTLE_TIME_S, StopRules,
 };
 
 /// Everything `run` checks before it simulates (`mechlab check` stops here), for an
@@ -36,9 +36,34 @@ pub struct Setup<const N: usize> {
     pub joint_friction: JointVector<N>,
     /// Start configuration: the tool point on the handle, z along `grasp.approach`.
     pub q0: JointVector<N>,
+    /// Whether `robot.initial_q` led to `q0`.
+    pub start: Start,
+    /// Why the start `robot.initial_q` leads to was not used, if it was given and not.
+    pub start_note: Option<String>,
+    /// How the path check followed the opening from `q0`.
+    pub path: PathReach,
     /// What was changed in the robot's description to make it usable (see
     /// [`mechlab_robot::LoadedArm`]).
     pub warnings: Vec<String>,
+}
+
+/// Where the start pose came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// `robot.initial_q` led to it.
+    Given,
+    /// The workbench chose it from its own candidates.
+    Chosen,
+}
+
+impl Start {
+    /// The word `--json` writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Start::Given => "given",
+            Start::Chosen => "chosen",
+        }
+    }
 }
 
 /// A set-up scene for a robot of one of the supported joint counts.
@@ -86,6 +111,16 @@ impl AnySetup {
     /// What was changed in the robot's description to make it usable, each naming its link.
     pub fn warnings(&self) -> &[String] {
         crate::with_setup!(self, s => &s.warnings)
+    }
+
+    /// Whether `robot.initial_q` led to the start, and why not if it was given and did not.
+    pub fn start(&self) -> (Start, Option<&str>) {
+        crate::with_setup!(self, s => (s.start, s.start_note.as_deref()))
+    }
+
+    /// How the path check followed the opening from the start.
+    pub fn path(&self) -> PathReach {
+        crate::with_setup!(self, s => s.path)
     }
 
     /// The start configuration, one angle per joint.
@@ -218,43 +253,7 @@ impl<const N: usize> Setup<N> {
             Some(q) => Some(per_joint("robot.initial_q", q, false)?),
             None => None,
         };
-        let target = ToolTarget {
-            position: scene.mechanism.handle,
-            z_axis: scene.grasp.approach,
-        };
-        let criteria = StartCriteria::default();
-        let candidates = start_candidates(&robot, &target, seed.as_ref(), &criteria)
-            .map_err(|failure| start_error(&scene, &robot, seed.is_some(), &criteria, &failure))?;
-        // The best start from which the tool can follow the whole opening.
-        let mut first_failure = None;
-        let mut q0 = None;
-        for (q, _) in &candidates {
-            match follow_opening(&robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
-                Ok(_) => {
-                    q0 = Some(*q);
-                    break;
-                }
-                Err(failure) => {
-                    first_failure.get_or_insert(failure);
-                }
-            }
-        }
-        let Some(q0) = q0 else {
-            let failure = first_failure.expect("at least one start was checked");
-            return Err(InputError::new(
-                &scene.path,
-                "stop.opening",
-                format!(
-                    "the tool cannot follow the opening with the grasp's orientation within the joint limits from \
-                     {}: {failure}",
-                    if seed.is_some() {
-                        "the start robot.initial_q leads to".to_string()
-                    } else {
-                        format!("any of the {} starts that reach the handle", candidates.len())
-                    }
-                ),
-            ));
-        };
+        let (q0, start, start_note, path) = choose_start(&scene, &robot, seed.as_ref())?;
         Ok(Setup {
             scene,
             robot: Arc::new(robot),
@@ -262,7 +261,92 @@ impl<const N: usize> Setup<N> {
             armature,
             joint_friction,
             q0,
+            start,
+            start_note,
+            path,
             warnings,
         })
     }
+}
+
+/// The start pose: the first candidate from which the tool can follow the whole
+/// opening. `seed` (`robot.initial_q`) is tried first; when the start it leads to is
+/// poor or cannot follow the opening, the workbench's own candidates are tried, and
+/// the note says why the seed's was not used. Without any that works, the error says
+/// what the closest lacked.
+fn choose_start<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+    seed: Option<&JointVector<N>>,
+) -> Result<(JointVector<N>, Start, Option<String>, PathReach), InputError> {
+    let Some(seed) = seed else {
+        let (q0, path) = follow_from(scene, robot, None)?;
+        return Ok((q0, Start::Chosen, None, path));
+    };
+    let refused = match follow_from(scene, robot, Some(seed)) {
+        Ok((q0, path)) => return Ok((q0, Start::Given, None, path)),
+        Err(refused) => refused,
+    };
+    let (q0, path) = follow_from(scene, robot, None).map_err(|e| {
+        InputError::new(
+            &scene.path,
+            &e.key,
+            format!("{}; robot.initial_q: {}", e.reason, refused.reason),
+        )
+    })?;
+    let note = format!(
+        "not used: {}; the workbench's own start is used instead",
+        refused.reason
+    );
+    Ok((q0, Start::Chosen, Some(note), path))
+}
+
+/// The path check's options for `scene`: every joint stays as far inside its limits
+/// as the run needs, half `controller.joint_limit_margin` (where the run ends as
+/// blocked at a limit).
+pub fn path_options(scene: &Scene) -> PathOptions {
+    PathOptions {
+        limit_margin: 0.5 * scene.controller.joint_limit_margin,
+        ..PathOptions::default()
+    }
+}
+
+/// The best start pose from `seed` (or from the workbench's candidates without it)
+/// from which the tool can follow the whole opening.
+fn follow_from<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+    seed: Option<&JointVector<N>>,
+) -> Result<(JointVector<N>, PathReach), InputError> {
+    let target = ToolTarget {
+        position: scene.mechanism.handle,
+        z_axis: scene.grasp.approach,
+    };
+    let criteria = StartCriteria::default();
+    let candidates = start_candidates(robot, &target, seed, &criteria)
+        .map_err(|failure| start_error(scene, robot, seed.is_some(), &criteria, &failure))?;
+    let options = path_options(scene);
+    let mut first_failure = None;
+    for (q, _) in &candidates {
+        match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
+            Ok(path) => return Ok((*q, path)),
+            Err(failure) => {
+                first_failure.get_or_insert(failure);
+            }
+        }
+    }
+    let failure = first_failure.expect("at least one start was checked");
+    Err(InputError::new(
+        &scene.path,
+        "stop.opening",
+        format!(
+            "the tool cannot follow the opening with the grasp's orientation within the joint limits from {}: \
+             {failure}",
+            if seed.is_some() {
+                "the start robot.initial_q leads to".to_string()
+            } else {
+                format!("any of the {} starts that reach the handle", candidates.len())
+            }
+        ),
+    ))
 }
