@@ -224,7 +224,10 @@ fn an_aborted_run_leaves_a_complete_recording_with_the_reason() {
     let chunks = recording_chunks(decode_file(&rrd));
     let events = event_texts(&chunks);
     assert!(
-        events.last().unwrap().starts_with("aborted: measured grasp force"),
+        events
+            .last()
+            .unwrap()
+            .starts_with("aborted: blocked: the force the robot exerts reached"),
         "{events:?}"
     );
     assert_eq!(

@@ -152,16 +152,16 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
             (number(&scene, "sim.duration") - (30.0 + travel / 0.01)).abs() < 0.2,
             "{name}"
         );
-        assert!(
-            !scene["robot"].as_table().unwrap().contains_key("initial_q"),
-            "{name}: the start is chosen"
-        );
-        // The default controller, the velocity filter, and minus the approach as the first guess.
+        // A user-style seed in some scenes, never more than that.
+        if let Some(seed) = scene["robot"].get("initial_q") {
+            assert_eq!(seed.as_array().unwrap().len(), 7, "{name}");
+        }
+        // No controller keys but the first guess: the defaults (the velocity filter),
+        // and minus the approach as the first guess.
         let controller = scene["controller"].as_table().unwrap();
         assert_eq!(controller.keys().collect::<Vec<_>>(), ["estimator"], "{name}");
         let estimator = controller["estimator"].as_table().unwrap();
-        assert_eq!(estimator["kind"].as_str(), Some("velocity_filter"));
-        assert_eq!(estimator.len(), 2, "{name}: only kind and direction");
+        assert_eq!(estimator.keys().collect::<Vec<_>>(), ["direction"], "{name}");
         let approach = vector(&scene["grasp"]["approach"]);
         assert!((vector(&estimator["direction"]) + approach).norm() < 1e-6, "{name}");
         // The arm can follow the whole opening from the start pose `check` finds.

@@ -610,7 +610,7 @@ fn check_report_tables(md: &str, sweep: &Path) {
     let pairs = pairs_in(&rows);
     let mut expected = Vec::new();
     for estimator in estimators_in(&rows) {
-        let (mut matched, mut lower, mut lower_per_speed, mut count) = (0, 0, 0, 0);
+        let (mut matched, mut lower, mut lower_per_speed, mut count, mut both_opened) = (0, 0, 0, 0, 0);
         let mut unserved = Vec::new();
         for &(_, k, h, c) in pairs.iter().filter(|p| p.0 == estimator) {
             if h.time_to_open.is_none() || c.time_to_open.is_none() {
@@ -620,13 +620,16 @@ fn check_report_tables(md: &str, sweep: &Path) {
                 (Some(th), Some(tc)) if th > 0.0 => Some(100.0 * (tc - th) / th),
                 _ => None,
             };
-            let per_speed =
-                |r: &Row| r.measured * r.time_to_open.unwrap_or(r.sim_time) / r.opening.abs().max(f64::EPSILON);
+            // Per unit mean opening speed, for a run that opened.
+            let per_speed = |r: &Row| r.time_to_open.map(|t| r.measured * t / r.opening.abs());
             let both = |f: &dyn Fn(&Row) -> String| format!("{} / {}", f(h), f(c));
             count += 1;
             matched += usize::from(mismatch.is_some_and(|m| m.abs() <= 10.0));
             lower += usize::from(h.measured < c.measured);
-            lower_per_speed += usize::from(per_speed(h) < per_speed(c));
+            if let (Some(ph), Some(pc)) = (per_speed(h), per_speed(c)) {
+                both_opened += 1;
+                lower_per_speed += usize::from(ph < pc);
+            }
             expected.push(vec![
                 label(estimator).to_string(),
                 k.to_string(),
@@ -640,7 +643,7 @@ fn check_report_tables(md: &str, sweep: &Path) {
                 both(&|r| format!("{:.3}", r.measured)),
                 both(&|r| n3(r.sensed)),
                 both(&|r| n3(r.handle_moment)),
-                both(&|r| format!("{:.1}", per_speed(r))),
+                both(&|r| per_speed(r).map_or("–".to_string(), |p| format!("{p:.1}"))),
             ]);
         }
         let unserved = if unserved.is_empty() {
@@ -653,7 +656,7 @@ fn check_report_tables(md: &str, sweep: &Path) {
         };
         let verdict = format!(
             "{}: times to open matched within 10 % in {matched} of {count} pairs; the hierarchy has the lower measured \
-             RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of {count}.{unserved}",
+             RMS in {lower} and the lower measured RMS per unit speed in {lower_per_speed} of the {both_opened} in which both opened.{unserved}",
             label(estimator)
         );
         assert!(md.lines().any(|l| l == verdict), "no line `{verdict}` in\n{md}");

@@ -8,35 +8,57 @@ use common::{scratch, setup, seven};
 use mechlab::commands::prepare;
 use mechlab::control::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch};
 use mechlab::robot::JointVector;
+use mechlab::robot::{AnyRobot, robot_from_urdf};
 use mechlab::run::{NoObserver, Outcome, Run, Stepped, run};
+use mechlab::scene::BUNDLED_URDF;
 use mechlab::scene::Override;
-use nalgebra::Vector3;
+use mechlab::setup::SKIP_PATH_CHECK;
+use nalgebra::{Isometry3, Vector3};
 
 /// The margin a run ends at, at the latest: half the joint-limit level's margin (0.1 rad).
 const LIMIT_CLEARANCE: f64 = 0.05;
 
 #[test]
 fn a_drawer_pulled_onto_a_joint_limit_ends_blocked_with_the_joint_clear_of_it() {
-    // Pulled towards the base, the elbow (joint 4) folds onto its limit near 0.39 m. The
-    // opening path with the start orientation held passes its limit only at 0.43 m, so
-    // `check` accepts 0.42 m; the controller's own path meets the limit earlier.
-    let s = setup(
-        "drawer.toml",
-        &["mechanism.range=[0, 0.5]", "stop.opening=0.42", "sim.duration=120"],
-    );
-    let mut run = Run::new(&s);
-    let mut closest = f64::INFINITY;
-    let (outcome, reason) = loop {
-        let Stepped { sample, end, .. } = run.advance();
-        for (i, joint) in s.robot.joints.iter().enumerate() {
-            closest = closest.min(sample.q[i] - joint.lower).min(joint.upper - sample.q[i]);
+    // Pulled towards the base, the elbow (joint 4) folds onto its limit near 0.39 m.
+    // `check` refuses 0.42 m; run with the path check bypassed (the test-only switch),
+    // the controller must still end blocked with every joint clear of its limit.
+    let dir = scratch("limit-drawer");
+    let trace = dir.join("trace.csv");
+    let drawer = common::scene("drawer.toml");
+    let sets = ["mechanism.range=[0, 0.5]", "stop.opening=0.42", "sim.duration=120"];
+    let with_sets = |command: &'static str| {
+        let mut args = vec![command, drawer.to_str().unwrap()];
+        for set in &sets {
+            args.extend(["--set", *set]);
         }
-        if let Some((outcome, event)) = end {
-            break (outcome, event.to_string());
-        }
+        args
     };
-    assert_eq!(outcome, Outcome::Aborted, "{reason}");
+    let (code, _, stderr) = common::mechlab_with_env(&with_sets("check"), &[(SKIP_PATH_CHECK, None)]);
+    assert_eq!(code, 2, "refused by check without the switch: {stderr}");
+    let mut args = with_sets("run");
+    args.extend(["--json", "--trace", trace.to_str().unwrap()]);
+    let (code, stdout, stderr) = common::mechlab_with_env(&args, &[(SKIP_PATH_CHECK, Some("1"))]);
+    assert_eq!(code, 1, "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(summary["outcome"], "aborted", "{summary}");
+    let reason = summary["abort_reason"].as_str().unwrap();
     assert!(reason.contains("blocked: joint 4 (lwr_a3)"), "{reason}");
+    let robot = match robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).unwrap() {
+        AnyRobot::Seven(robot) => robot,
+        AnyRobot::Six(_) => unreachable!("the bundled LWR has 7 joints"),
+    };
+    let mut reader = csv::Reader::from_path(&trace).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let mut closest = f64::INFINITY;
+    for row in reader.records() {
+        let row = row.unwrap();
+        for (i, joint) in robot.joints.iter().enumerate() {
+            let column = header.iter().position(|h| h == format!("q{i}")).unwrap();
+            let q: f64 = row[column].parse().unwrap();
+            closest = closest.min(q - joint.lower).min(joint.upper - q);
+        }
+    }
     assert!(
         closest >= LIMIT_CLEARANCE - 1e-3,
         "a joint came {closest} rad from its limit"

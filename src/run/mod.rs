@@ -21,7 +21,9 @@ pub use sample::{StepSample, perpendicular};
 pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
-use metrics::{FinalProgress, GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
+use metrics::{
+    FinalProgress, GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation,
+};
 use stop::{Judged, rules};
 
 use crate::control::Controller;

@@ -21,7 +21,7 @@ use crate::random::SplitMix64;
 use crate::reach::{PathOptions, follow_opening};
 use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
-use crate::setup::AnySetup;
+use crate::setup::{AnySetup, SKIP_PATH_CHECK};
 use crate::study::pipeline::StudyError;
 
 mod draw;
@@ -169,7 +169,8 @@ fn place_scene<const N: usize>(
         let Ok(setup) = checked else { continue };
         let q0 = JointVector::<N>::from_column_slice(&setup.q0());
         let scene = setup.scene();
-        if follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
+        let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
+        if bypassed || follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
             return Some(Placed {
                 text,
                 attempts: attempt,

@@ -172,7 +172,7 @@ pub fn six_joint_setup(sets: &[&str]) -> Setup<6> {
 
 /// The columns of a study's `results.csv` after its leading keys: the `--json`
 /// fields (`wall_time_s` left out), then the run facts.
-pub const RESULT_FIELDS: [&str; 21] = [
+pub const RESULT_FIELDS: [&str; 24] = [
     "scene",
     "strategy",
     "outcome",
@@ -185,6 +185,9 @@ pub const RESULT_FIELDS: [&str; 21] = [
     "rms_f_perp_measured",
     "peak_force_measured",
     "rms_orientation_error",
+    "start",
+    "final_speed",
+    "final_pull",
     "rms_f_perp_sensed",
     "rms_handle_moment",
     "peak_handle_moment",

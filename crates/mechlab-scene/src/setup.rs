@@ -311,6 +311,11 @@ pub fn path_options(scene: &Scene) -> PathOptions {
     }
 }
 
+/// With this environment variable set, a start from which the opening path check
+/// fails is used anyway (the best-ranked one): a test-only switch that measures
+/// whether the check refuses what the controller can do (`scripts/check_agreement.py`).
+pub const SKIP_PATH_CHECK: &str = "MECHLAB_SKIP_PATH_CHECK";
+
 /// The best start pose from `seed` (or from the workbench's candidates without it)
 /// from which the tool can follow the whole opening.
 fn follow_from<const N: usize>(
@@ -336,6 +341,19 @@ fn follow_from<const N: usize>(
         }
     }
     let failure = first_failure.expect("at least one start was checked");
+    if std::env::var_os(SKIP_PATH_CHECK).is_some() {
+        let q = candidates[0].0;
+        let (limit_margin, _) = robot.least_limit_distance(&q);
+        let manipulability = crate::reach::manipulability(robot, &q);
+        return Ok((
+            q,
+            PathReach {
+                points: 1,
+                limit_margin,
+                manipulability,
+            },
+        ));
+    }
     Err(InputError::new(
         &scene.path,
         "stop.opening",
