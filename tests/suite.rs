@@ -9,7 +9,8 @@ use common::{RESULT_FIELDS, mechlab, results, scene, scratch, setup};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use mechlab::reach::{PathOptions, PathProblem, follow_opening};
+use mechlab::reach::{PathOptions, PathProblem, follow_opening, handle_travel};
+use mechlab::scene::MechanismKind;
 use nalgebra::Vector3;
 
 fn s(path: &Path) -> &str {
@@ -137,17 +138,18 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
             text.contains(&format!("class {class}.")),
             "{name}: the header names the class"
         );
-        // 30 s to break free and the handle's travel at 1 cm/s.
+        // A cabinet: the generated URDF beside the scene, its joint and handle named.
         let mechanism = &scene["mechanism"];
+        if let Some(urdf) = mechanism.get("urdf") {
+            let urdf = urdf.as_str().unwrap();
+            assert!(out.join(urdf).is_file(), "{name}: {urdf}");
+            assert_eq!(mechanism["handle_link"].as_str(), Some("handle"), "{name}");
+            assert!(["drawer", "door"].contains(&class), "{name}");
+        }
+        // 30 s to break free and the handle's travel at 1 cm/s.
+        let setup = common::seven(mechlab::commands::prepare(&out.join(name), &[]).unwrap());
         let opening = number(&scene, "stop.opening");
-        let travel = match mechanism["kind"].as_str().unwrap() {
-            "prismatic" => opening,
-            _ => {
-                let lever = vector(&mechanism["handle"]) - vector(&mechanism["hinge"]);
-                let axis = vector(&mechanism["axis"]).normalize();
-                opening * (lever - axis * axis.dot(&lever)).norm()
-            }
-        };
+        let travel = handle_travel(&setup.scene.mechanism, opening);
         assert!(
             (number(&scene, "sim.duration") - (30.0 + travel / 0.01)).abs() < 0.2,
             "{name}"
@@ -165,7 +167,6 @@ fn every_generated_scene_passes_check_with_an_unknown_mechanism_set_up() {
         let approach = vector(&scene["grasp"]["approach"]);
         assert!((vector(&estimator["direction"]) + approach).norm() < 1e-6, "{name}");
         // The arm can follow the whole opening from the start pose `check` finds.
-        let setup = common::seven(mechlab::commands::prepare(&out.join(name), &[]).unwrap());
         let opening = setup.scene.stop.opening;
         let reach = follow_opening(
             &setup.robot,
@@ -206,8 +207,13 @@ fn the_distribution_covers_every_class_and_its_ranges() {
     let out = dir.join("gen");
     generate(&out, 200, 11, &[]);
     let mut by_class: BTreeMap<String, Vec<toml::Value>> = BTreeMap::new();
-    for text in files(&out).values() {
-        let scene = toml::Value::Table(text.parse::<toml::Table>().unwrap());
+    let mut cabinets = 0;
+    for (name, text) in &files(&out) {
+        let mut scene = toml::Value::Table(text.parse::<toml::Table>().unwrap());
+        if scene["mechanism"].get("urdf").is_some() {
+            with_mechanism_keys(&mut scene, &out.join(name));
+            cabinets += 1;
+        }
         by_class
             .entry(scene["class"].as_str().unwrap().to_string())
             .or_default()
@@ -275,15 +281,29 @@ fn the_distribution_covers_every_class_and_its_ranges() {
 
     let unit = |s: &toml::Value, key: &str| vector(&s["mechanism"][key]).normalize();
     // Drawers open in any direction, from 45 deg down to 45 deg up, with at most 10 N
-    // of their weight along the opening.
+    // of their weight along the opening; tilted up, friction and weight resist with
+    // at most 20 N.
     let tilts: Vec<f64> = by_class["drawer"]
         .iter()
         .map(|s| unit(s, "axis").z.asin().to_degrees())
         .collect();
-    covers("drawer tilt [deg]", &tilts, -45.0, 45.0);
+    let (down, up) = extent(&tilts);
+    assert!(
+        down >= -45.0 - 1e-9 && up <= 45.0 + 1e-9,
+        "drawer tilt [{down}, {up}] deg"
+    );
+    assert!(down < -20.0 && up > 15.0, "drawer tilt [{down}, {up}] deg");
     for s in &by_class["drawer"] {
-        let along = number(s, "mechanism.mass") * 9.81 * unit(s, "axis").z.abs();
+        let z = unit(s, "axis").z;
+        let along = number(s, "mechanism.mass") * 9.81 * z.abs();
         assert!(along <= 10.0 + 1e-3, "{along} N of weight along a drawer's opening");
+        if z > 0.0 {
+            let resisting = along + number(s, "mechanism.friction");
+            assert!(
+                resisting <= 20.0 + 1e-3,
+                "a drawer tilted up resists with {resisting} N"
+            );
+        }
     }
     // Doors: hinges left, right (vertical axis), top and bottom (horizontal); radius 0.2-0.6 m.
     let mut horizontal_hinges = 0;
@@ -331,7 +351,36 @@ fn the_distribution_covers_every_class_and_its_ranges() {
         }
     }
     covers("approach off the handle normal [deg]", &offs, 0.0, 30.0);
+    // About 30 % of the 100 drawers and side-hinged doors are generated cabinets.
+    assert!((10..=45).contains(&cabinets), "{cabinets} generated cabinets");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A generated cabinet scene (`mechanism.urdf`) with the mechanism keys it would have
+/// as a v1 mechanism, read from its URDF as the run sets it up.
+fn with_mechanism_keys(scene: &mut toml::Value, path: &Path) {
+    let setup = common::seven(mechlab::commands::prepare(path, &[]).unwrap());
+    let m = &setup.scene.mechanism;
+    let list = |v: &Vector3<f64>| toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect());
+    let table = scene["mechanism"].as_table_mut().unwrap();
+    table.insert("axis".into(), list(&m.axis));
+    table.insert("handle".into(), list(&m.handle));
+    let kind = match m.kind {
+        MechanismKind::Prismatic => "prismatic",
+        MechanismKind::Revolute { hinge } => {
+            table.insert("hinge".into(), list(&hinge));
+            "revolute"
+        }
+    };
+    table.insert("kind".into(), kind.into());
+    for (key, value) in [
+        ("mass", m.mass),
+        ("friction", m.friction),
+        ("damping", m.damping),
+        ("spring", m.spring),
+    ] {
+        table.insert(key.into(), value.into());
+    }
 }
 
 #[test]

@@ -321,7 +321,6 @@ struct Row {
     outcome: String,
     opening: f64,
     time_to_open: Option<f64>,
-    sim_time: f64,
     steps: f64,
     estimated: f64,
     measured: f64,
@@ -350,7 +349,6 @@ fn rows_of(dir: &Path) -> Vec<Row> {
                 outcome: text("outcome"),
                 opening: number("opening"),
                 time_to_open: optional("time_to_open"),
-                sim_time: number("sim_time"),
                 steps: number("steps"),
                 estimated: number("rms_f_perp_estimated"),
                 measured: number("rms_f_perp_measured"),
@@ -502,13 +500,11 @@ fn expected_claims(pairs: &[(&str, &str, &Row, &Row)], force: fn(&Row) -> f64) -
         None => ("–".to_string(), verdict(None).to_string()),
     };
     let reduction = |estimator: &str, threshold: f64| -> Option<(String, bool)> {
-        let of = |h: bool| -> Vec<&Row> {
-            pairs
-                .iter()
-                .filter(|p| p.0 == estimator)
-                .map(|p| if h { p.2 } else { p.3 })
-                .collect()
-        };
+        let of_estimator = pairs.iter().filter(|p| p.0 == estimator);
+        let all = of_estimator.clone().count();
+        let served = of_estimator.filter(|p| p.2.time_to_open.is_some() && p.3.time_to_open.is_some());
+        let count = served.clone().count();
+        let of = |h: bool| -> Vec<&Row> { served.clone().map(|p| if h { p.2 } else { p.3 }).collect() };
         let value = |runs: &[&Row]| -> Option<f64> {
             let steps: f64 = runs.iter().map(|r| r.steps).sum();
             (!runs.is_empty() && steps > 0.0)
@@ -516,7 +512,12 @@ fn expected_claims(pairs: &[(&str, &str, &Row, &Row)], force: fn(&Row) -> f64) -
         };
         let (c, h) = (value(&of(false))?, value(&of(true))?);
         let r = change(c, h)?;
-        Some((format!("{c:.3} -> {h:.3} N, {r:+.0} %"), r <= threshold))
+        let of_pairs = if count < all {
+            format!(" ({count} of {all} pairs, both opened)")
+        } else {
+            String::new()
+        };
+        Some((format!("{c:.3} -> {h:.3} N, {r:+.0} %{of_pairs}"), r <= threshold))
     };
     let at = |k: f64, kappa: f64| {
         pairs

@@ -45,6 +45,16 @@ fn a_latched_microwave_door_opens() {
 }
 
 #[test]
+fn the_drawer_of_a_self_written_sideboard_urdf_opens() {
+    opens_on_the_first_run("sideboard_drawer.toml");
+}
+
+#[test]
+fn the_door_of_a_self_written_sideboard_urdf_opens() {
+    opens_on_the_first_run("sideboard_door.toml");
+}
+
+#[test]
 fn a_10_kg_drawer_with_15_n_friction_opens_with_the_least_speed_and_creeps_without_it() {
     let path = scene("heavy_drawer.toml");
     let (_, default) = run_json(&path, &[]);

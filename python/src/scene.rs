@@ -113,7 +113,9 @@ pub fn generate_scene(
     kinds: Option<Vec<String>>,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scene> {
-    let generated = Path::new("generated");
+    // A cabinet's generated URDF is written beside the scene's (virtual) file.
+    let folder = std::env::temp_dir().join(format!("mechlab-generated-{}", std::process::id()));
+    let generated = folder.as_path();
     let kinds = kinds
         .unwrap_or_default()
         .iter()
@@ -129,7 +131,10 @@ pub fn generate_scene(
     };
     let setup = py
         .detach(|| {
+            std::fs::create_dir_all(generated)
+                .map_err(|e| InputError::new(generated, "seed", format!("cannot create the folder: {e}")))?;
             let text = generated_scene(seed, index, &kinds, &file)
+                .map_err(|e| InputError::new(&file, "seed", format!("cannot write the generated cabinet URDF: {e}")))?
                 .ok_or_else(|| InputError::new(&file, "seed", "no placement within the arm's reach"))?;
             let mut table = parse_toml(&file, &text)?;
             apply_overrides(&file, &mut table, &overrides)?;

@@ -51,13 +51,13 @@ pub const CLAIMS: [Claim; 5] = [
     Claim {
         name: "(1) fixed d: RMS reduction",
         paper: "0.58 -> 0.17 N, -70 %",
-        criterion: "pooled reduction at least half the paper's: <= -35 %",
+        criterion: "pooled over the pairs in which both opened, reduction at least half the paper's: <= -35 %",
         check: |pairs, force| pooled(pairs, Estimator::Fixed, force, -35.0),
     },
     Claim {
         name: "(2) velocity filter: RMS reduction",
         paper: "11.17 -> 1.54 N, -86 %",
-        criterion: "pooled reduction at least half the paper's: <= -43 %",
+        criterion: "pooled over the pairs in which both opened, reduction at least half the paper's: <= -43 %",
         check: |pairs, force| pooled(pairs, Estimator::VelocityFilter, force, -43.0),
     },
     Claim {
@@ -84,8 +84,14 @@ fn with_estimator<'p, 'a>(pairs: &'p [Pair<'a>], estimator: Estimator) -> impl I
     pairs.iter().filter(move |p| p.estimator == estimator)
 }
 
+/// The pooled reduction over the pairs in which both runs opened: a run that ended
+/// blocked is a pair the estimator cannot serve (the pairs table names them), and its
+/// erroneous force is that of a failure, not of the strategy at work.
 fn pooled(pairs: &[Pair], estimator: Estimator, force: Force, threshold: f64) -> Option<Outcome> {
-    let runs = with_estimator(pairs, estimator);
+    let all = with_estimator(pairs, estimator).count();
+    let runs = with_estimator(pairs, estimator)
+        .filter(|p| p.hierarchical.time_to_open.is_some() && p.conflicting.time_to_open.is_some());
+    let served = runs.clone().count();
     let value = |p: Pooled| match force {
         Force::Estimated => p.estimated,
         Force::Measured => p.measured,
@@ -94,7 +100,11 @@ fn pooled(pairs: &[Pair], estimator: Estimator, force: Force, threshold: f64) ->
     let h = value(pool(runs.map(|p| p.hierarchical))?);
     let r = reduction(Some(c), Some(h))?;
     Some(Outcome {
-        figure: format!("{c:.3} -> {h:.3} N, {r:+.0} %"),
+        figure: if served < all {
+            format!("{c:.3} -> {h:.3} N, {r:+.0} % ({served} of {all} pairs, both opened)")
+        } else {
+            format!("{c:.3} -> {h:.3} N, {r:+.0} %")
+        },
         key: format!("{r:+.0} %"),
         reproduced: r <= threshold,
     })

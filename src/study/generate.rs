@@ -24,9 +24,11 @@ use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::{AnySetup, SKIP_PATH_CHECK};
 use crate::study::pipeline::StudyError;
 
+mod cabinet;
 mod draw;
 mod text;
 
+use cabinet::cabinet_urdf;
 use draw::{Mechanism, Placement, geometry};
 use text::{header, scene_text};
 
@@ -134,23 +136,33 @@ impl TryFrom<String> for Class {
     }
 }
 
-/// A placed scene: its file text and how many placements were drawn.
+/// A placed scene: its file text, how many placements were drawn, and the name of
+/// the cabinet URDF written beside it (if its mechanism is one).
 struct Placed {
     text: String,
     attempts: usize,
+    urdf: Option<String>,
 }
 
 /// Draws scene `index` and places it; `None` if no placement in [`MAX_PLACEMENTS`] works.
+/// A cabinet's URDF is written beside `file` first (the placement check reads it).
 fn place_scene<const N: usize>(
     robot: &RobotModel<N>,
     seed: u64,
     index: usize,
     kinds: &[Class],
     file: &Path,
-) -> Option<Placed> {
+) -> std::io::Result<Option<Placed>> {
     let mut rng = SplitMix64::stream(seed, index as u64);
     let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
     let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
+    let urdf = if mechanism.cabinet {
+        let urdf = file.with_extension("urdf");
+        std::fs::write(&urdf, cabinet_urdf(&name, &mechanism))?;
+        urdf.file_name().map(|n| n.to_string_lossy().into_owned())
+    } else {
+        None
+    };
     let path_options = PathOptions {
         limit_margin: LIMIT_MARGIN,
         min_manipulability: MIN_MANIPULABILITY,
@@ -160,7 +172,7 @@ fn place_scene<const N: usize>(
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        let text = scene_text(&head, &name, &mechanism, &g);
+        let text = scene_text(&head, &name, &mechanism, &g, urdf.as_deref());
         // The same validation `check` does (start pose and opening path included), then
         // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)
@@ -171,25 +183,28 @@ fn place_scene<const N: usize>(
         let scene = setup.scene();
         let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
         if bypassed || follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
-            return Some(Placed {
+            return Ok(Some(Placed {
                 text,
                 attempts: attempt,
-            });
+                urdf,
+            }));
         }
     }
-    None
+    Ok(None)
 }
 
 /// The text of scene `index` that `generate --seed seed` writes with the classes
-/// `kinds` (empty: all) under the name `file`; `None` if no placement works.
-pub fn generated_scene(seed: u64, index: usize, kinds: &[Class], file: &Path) -> Option<String> {
+/// `kinds` (empty: all) under the name `file` (a cabinet's URDF is written beside
+/// it); `None` if no placement works.
+pub fn generated_scene(seed: u64, index: usize, kinds: &[Class], file: &Path) -> std::io::Result<Option<String>> {
     let all = Class::ALL;
     let kinds = if kinds.is_empty() { &all[..] } else { kinds };
-    match robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).ok()? {
-        AnyRobot::Six(r) => place_scene(&r, seed, index, kinds, file),
-        AnyRobot::Seven(r) => place_scene(&r, seed, index, kinds, file),
-    }
-    .map(|placed| placed.text)
+    let robot = robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).expect("the bundled URDF is an arm");
+    let placed = match robot {
+        AnyRobot::Six(r) => place_scene(&r, seed, index, kinds, file)?,
+        AnyRobot::Seven(r) => place_scene(&r, seed, index, kinds, file)?,
+    };
+    Ok(placed.map(|placed| placed.text))
 }
 
 /// The classes of `--kind` (none: all), each at most once.
@@ -246,19 +261,21 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
         .map(|i| format!("{i:0width$}-{}.toml", kinds[i % kinds.len()]))
         .collect();
     let robot = robot_from_urdf(BUNDLED_URDF, "tcp", Isometry3::identity()).expect("the bundled URDF is an arm");
+    let cannot_write = |e: std::io::Error| StudyError::cannot_write(out, &e);
     let placed: Vec<Option<Placed>> = names
         .par_iter()
         .enumerate()
         .map(|(i, name)| {
-            let file = out.join(name);
+            let file = staged.path().join(name);
             match &robot {
                 AnyRobot::Six(r) => place_scene(r, args.seed, i, &kinds, &file),
                 AnyRobot::Seven(r) => place_scene(r, args.seed, i, &kinds, &file),
             }
         })
-        .collect();
-    let cannot_write = |e: std::io::Error| StudyError::cannot_write(out, &e);
+        .collect::<std::io::Result<_>>()
+        .map_err(cannot_write)?;
     let mut placements = Vec::new();
+    let mut files = Vec::new();
     for (i, (name, scene)) in names.iter().zip(placed).enumerate() {
         let scene = scene.ok_or_else(|| {
             InputError::new(
@@ -272,13 +289,15 @@ fn generate(args: &GenerateArgs) -> Result<GenerateManifest, StudyError> {
         })?;
         std::fs::write(staged.path().join(name), &scene.text).map_err(cannot_write)?;
         placements.push(scene.attempts);
+        files.push(name.clone());
+        files.extend(scene.urdf);
     }
     let manifest = GenerateManifest {
         mechlab_version: env!("CARGO_PKG_VERSION").to_string(),
         seed: args.seed,
         count: args.count,
         kinds: kinds.clone(),
-        files: names,
+        files,
         placements,
     };
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises") + "\n";

@@ -314,7 +314,8 @@ impl<const N: usize> Controller<N> for ConstrainedManipulation<N> {
         debug_assert!(ctx.q == measured.q && ctx.q_v == *q_v, "kinematics of another state");
         let tool_velocity = (ctx.jacobian * measured.qd).fixed_rows::<3>(0).into_owned();
         let d = self.estimator.update(&tool_velocity, self.config.dt).into_inner();
-        self.rate.update(tool_velocity.dot(&d), &self.config);
+        self.rate
+            .update(tool_velocity.dot(&d), self.pull, self.held.is_some(), &self.config);
         self.diagnostics.direction = d;
         self.diagnostics.force = ctx.force();
         // The force the robot exerts: the pull along d, or anything else it turns into
@@ -373,6 +374,8 @@ struct PullRate {
     speed: f64,
     /// How far the tool has advanced along d since the start [m].
     advanced: f64,
+    /// The pull when the rate last rose above kappa [N]; `None` while the tool is quick.
+    raised_from: Option<f64>,
 }
 
 /// Time constant of [`PullRate`]'s speed filter and of its rise and fall [s].
@@ -386,6 +389,7 @@ impl PullRate {
             kappa: config.kappa,
             speed: 0.0,
             advanced: 0.0,
+            raised_from: None,
         }
     }
 
@@ -393,8 +397,9 @@ impl PullRate {
         self.kappa
     }
 
-    /// One tick with the tool's speed along d `along` [m/s].
-    fn update<const N: usize>(&mut self, along: f64, config: &StrategyConfig<N>) {
+    /// One tick with the tool's speed along d `along` [m/s], the pull of the last tick
+    /// `pull` [N] and whether the joint-limit level holds a joint (`held`).
+    fn update<const N: usize>(&mut self, along: f64, pull: Option<f64>, held: bool, config: &StrategyConfig<N>) {
         if config.min_speed <= 0.0 || !along.is_finite() {
             return;
         }
@@ -406,11 +411,21 @@ impl PullRate {
         }
         let fastest = config.kappa.max(config.blocked.pull_rise / BUDGET_TIME);
         let factor = (config.dt / PULL_RATE_TIME).exp();
-        self.kappa = if self.speed < config.min_speed {
-            (self.kappa * factor).min(fastest)
+        let pull = pull.unwrap_or(0.0);
+        // A raise adds at most the blocked budget to the pull it began at, and none
+        // while a joint is held: there the arm, not the load, is what stops the tool.
+        let within_budget = self
+            .raised_from
+            .is_none_or(|from| pull - from < config.blocked.pull_rise);
+        if self.speed < config.min_speed && within_budget && !held {
+            self.raised_from.get_or_insert(pull);
+            self.kappa = (self.kappa * factor).min(fastest);
         } else {
-            (self.kappa / factor).max(config.kappa)
-        };
+            self.kappa = (self.kappa / factor).max(config.kappa);
+            if self.speed >= config.min_speed {
+                self.raised_from = None;
+            }
+        }
     }
 }
 

@@ -47,6 +47,9 @@ pub(super) struct Mechanism {
     pub(super) latch: Option<(f64, f64)>,
     /// A user-style `robot.initial_q`, in some scenes.
     pub(super) initial_q: Option<[f64; 7]>,
+    /// Drawers and side-hinged doors: described by a generated cabinet URDF
+    /// (carcass, moving part, handle) instead of the scene's mechanism keys.
+    pub(super) cabinet: bool,
 }
 
 /// The seed a user copies from the docs' example, which generated seeds scatter about.
@@ -55,9 +58,15 @@ const USER_SEED: [f64; 7] = [0.0, 0.6, 0.0, -1.3, 0.0, 0.9, 0.0];
 const USER_SEED_SPREAD: f64 = 0.5;
 /// The share of scenes with a seed.
 const SEEDED_SHARE: f64 = 0.25;
+/// The share of drawers and side-hinged doors described by a generated cabinet URDF.
+const CABINET_SHARE: f64 = 0.3;
 /// A drawer's weight along its opening direction is at most this [N]: the tilt is
 /// drawn within the angle that keeps it so (45 deg at most).
 pub(super) const MAX_WEIGHT_ALONG: f64 = 10.0;
+/// A drawer tilted up (its weight against the opening) resists with its friction and
+/// weight together at most this [N]: through an approach 30 deg off the opening the
+/// pull that moves it stays below the default blocked budget (25 N).
+pub(super) const MAX_RESISTING: f64 = 20.0;
 /// A latch lets go at a pull on the handle of at least this [N] ...
 const LATCH_LEAST_PULL: f64 = 4.0;
 /// ... and at most this less the hinge's friction at the handle (at least 1 N above
@@ -86,6 +95,7 @@ impl Mechanism {
             initial_q: rng.chance(SEEDED_SHARE).then(|| {
                 USER_SEED.map(|q| (10.0 * (q + rng.uniform(-USER_SEED_SPREAD, USER_SEED_SPREAD))).round() / 10.0)
             }),
+            cabinet: false,
         };
         let prismatic = |rng: &mut SplitMix64, most_friction: f64| Mechanism {
             friction: rng.uniform(0.0, most_friction),
@@ -101,7 +111,7 @@ impl Mechanism {
             opening: rng.uniform(50f64.to_radians(), 90f64.to_radians()),
             ..base.clone()
         };
-        match class {
+        let drawn = match class {
             Class::Drawer => {
                 let drawer = prismatic(rng, 15.0);
                 let spring = if rng.chance(1.0 / 3.0) {
@@ -125,6 +135,15 @@ impl Mechanism {
                     ..door
                 }
             }
+        };
+        let may_be_cabinet = match class {
+            Class::Drawer => true,
+            Class::Door => matches!(drawn.hinge, Hinge::Left | Hinge::Right),
+            Class::SlidingDoor | Class::LatchedDoor => false,
+        };
+        Mechanism {
+            cabinet: may_be_cabinet && rng.chance(CABINET_SHARE),
+            ..drawn
         }
     }
 
@@ -158,11 +177,14 @@ impl Placement {
             elevation: rng.uniform(-30f64.to_radians(), 45f64.to_radians()),
             yaw: rng.uniform(-60f64.to_radians(), 60f64.to_radians()),
             tilt: if mechanism.class == Class::Drawer {
-                let most = (MAX_WEIGHT_ALONG / (mechanism.mass * GRAVITY))
-                    .min(1.0)
-                    .asin()
-                    .min(45f64.to_radians());
-                rng.uniform(-most, most)
+                let angle = |along: f64| {
+                    (along.max(0.0) / (mechanism.mass * GRAVITY))
+                        .min(1.0)
+                        .asin()
+                        .min(45f64.to_radians())
+                };
+                let up = MAX_WEIGHT_ALONG.min(MAX_RESISTING - mechanism.friction);
+                rng.uniform(-angle(MAX_WEIGHT_ALONG), angle(up))
             } else {
                 0.0
             },

@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 
 use nalgebra::Vector3;
 
+use super::cabinet::{base_rpy, joint_name};
 use super::draw::{Geometry, Mechanism, PRISMATIC_RANGE_ROOM, Placement, REVOLUTE_RANGE_ROOM};
 use super::{BREAKAWAY_S, Class, MEAN_SPEED, STIFFNESS};
 
@@ -24,7 +25,7 @@ fn vector(v: &Vector3<f64>, digits: usize) -> String {
 /// The scene file's text: a user-style `initial_q` where the mechanism has one (the
 /// workbench's own start replaces it if it fails), no controller keys but the
 /// estimator's first guess.
-pub(super) fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) -> String {
+pub(super) fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry, urdf: Option<&str>) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "{header}class = \"{}\"\nname = \"{name}\"", m.class);
     let travel = if m.revolute() { m.opening * m.radius } else { m.opening };
@@ -34,6 +35,38 @@ pub(super) fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) 
         let list: Vec<String> = q.iter().map(|x| format!("{x:.1}")).collect();
         let _ = writeln!(t, "initial_q = [{}]", list.join(", "));
     }
+    if let Some(urdf) = urdf {
+        cabinet_keys(&mut t, m, g, urdf);
+    } else {
+        mechanism_keys(&mut t, m, g);
+    }
+    let _ = writeln!(t, "\n[grasp]\napproach = {}", vector(&g.approach, 6));
+    // The first guess: straight back out of the handle, never the true tangent.
+    let _ = writeln!(
+        t,
+        "\n[controller.estimator]\ndirection = {}",
+        vector(&-g.approach.into_inner(), 6)
+    );
+    let _ = writeln!(t, "\n[stop]\nopening = {:.4}", m.opening);
+    t
+}
+
+/// `[mechanism]` of a cabinet URDF `urdf` whose handle stands at the drawn place.
+fn cabinet_keys(t: &mut String, m: &Mechanism, g: &Geometry, urdf: &str) {
+    let _ = writeln!(
+        t,
+        "\n[mechanism]\nurdf = \"{urdf}\"\njoint = \"{}\"\nbase_position = {}\nbase_rpy = {}\nhandle_link = \"handle\"\nhandle = [0.0, 0.0, 0.0]",
+        joint_name(m),
+        vector(&g.handle, 4),
+        vector(&base_rpy(g, m), 6)
+    );
+    if m.spring > 0.0 {
+        let _ = writeln!(t, "spring = {:.3}", m.spring);
+    }
+}
+
+/// `[mechanism]` given by its keys.
+fn mechanism_keys(t: &mut String, m: &Mechanism, g: &Geometry) {
     let kind = if m.revolute() { "revolute" } else { "prismatic" };
     let _ = writeln!(t, "\n[mechanism]\nkind = \"{kind}\"\naxis = {}", vector(&g.axis, 6));
     if let Some(hinge) = g.hinge {
@@ -57,15 +90,6 @@ pub(super) fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) 
     if let Some((release, engage)) = m.latch {
         let _ = writeln!(t, "\n[mechanism.latch]\nrelease = {release:.3}\nengage = {engage:.4}");
     }
-    let _ = writeln!(t, "\n[grasp]\napproach = {}", vector(&g.approach, 6));
-    // The first guess: straight back out of the handle, never the true tangent.
-    let _ = writeln!(
-        t,
-        "\n[controller.estimator]\ndirection = {}",
-        vector(&-g.approach.into_inner(), 6)
-    );
-    let _ = writeln!(t, "\n[stop]\nopening = {:.4}", m.opening);
-    t
 }
 
 /// The header comment: class, the mechanism's draws and the placement's.
@@ -105,12 +129,17 @@ pub(super) fn header(seed: u64, index: usize, m: &Mechanism, p: &Placement, g: &
                 .unwrap_or_default()
         ),
     };
+    let cabinet = if m.cabinet {
+        "; described by a generated cabinet URDF (carcass, moving part, handle)"
+    } else {
+        ""
+    };
     let seed = if m.initial_q.is_some() {
         "; with a user-style robot.initial_q"
     } else {
         ""
     };
-    let _ = writeln!(h, "# Mechanism (drawn once): {what}{seed}.");
+    let _ = writeln!(h, "# Mechanism (drawn once): {what}{cabinet}{seed}.");
     let _ = writeln!(
         h,
         "# Placement (draw {attempts}): handle at azimuth {:.1} deg, {:.3} m from the shoulder at elevation \
