@@ -168,6 +168,8 @@ fn place_scene<const N: usize>(
         min_manipulability: MIN_MANIPULABILITY,
         ..PathOptions::default()
     };
+    // The test-only switch keeps every placement whose handle the arm can reach.
+    let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
     for attempt in 1..=MAX_PLACEMENTS {
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
@@ -181,7 +183,6 @@ fn place_scene<const N: usize>(
         let Ok(setup) = checked else { continue };
         let q0 = JointVector::<N>::from_column_slice(&setup.q0());
         let scene = setup.scene();
-        let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
         if bypassed || follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
             return Ok(Some(Placed {
                 text,
