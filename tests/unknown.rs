@@ -278,3 +278,20 @@ fn generated_mechanisms_that_ended_blocked_at_the_start_or_at_the_safety_stop_op
         }
     }
 }
+
+#[test]
+fn latched_doors_whose_self_motion_ran_to_the_safety_stop_open_well_below_it() {
+    // Generated scenes (seed 9302, scenes 147 and 107) in which the joint-limit level held
+    // a joint and the comply orientation, nearly singular in the null space left, swung
+    // the arm's self-motion until the grasp force passed 100 N. The levels below the
+    // exploration are now scaled to the joint-rate bounds instead.
+    for name in ["latched_door_shoulder_near_limit", "latched_door_quick_release"] {
+        let path = common::root()
+            .join("tests/generated_failures")
+            .join(format!("{name}.toml"));
+        let summary = summary_of(&path);
+        assert_eq!(summary["outcome"], "opened", "{name}: {summary}");
+        let peak = summary["peak_force_measured"].as_f64().unwrap();
+        assert!(peak < 40.0, "{name}: peak grasp force {peak} N");
+    }
+}

@@ -80,6 +80,40 @@ pub struct LevelReport {
     pub residual: f64,
 }
 
+/// Bounds on each joint's rate [rad/s]; infinite where a joint is free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateBounds<const N: usize> {
+    pub lower: JointVector<N>,
+    pub upper: JointVector<N>,
+}
+
+impl<const N: usize> RateBounds<N> {
+    /// No joint bounded.
+    pub fn unbounded() -> Self {
+        RateBounds {
+            lower: JointVector::repeat(f64::NEG_INFINITY),
+            upper: JointVector::repeat(f64::INFINITY),
+        }
+    }
+
+    /// The largest s in [0, 1] for which `velocity + s addition` keeps within the
+    /// bounds every joint that `addition` moves towards a bound (changes below
+    /// 1e-12 rad/s are rounding and ignored).
+    pub fn largest_scaling(&self, velocity: &JointVector<N>, addition: &JointVector<N>) -> f64 {
+        (0..N).fold(1.0, |s: f64, j| {
+            let (v, a) = (velocity[j], addition[j]);
+            let room = if a > 1e-12 {
+                self.upper[j] - v
+            } else if a < -1e-12 {
+                self.lower[j] - v
+            } else {
+                return s;
+            };
+            s.min((room / a).max(0.0))
+        })
+    }
+}
+
 /// Accumulates the hierarchy of eq. 8, one priority level at a time.
 ///
 /// The projector is kept as an orthonormal basis Z of the null space of the levels
@@ -116,6 +150,20 @@ impl<const N: usize> PrioritySolver<N> {
         jacobian: &SMatrix<f64, M, N>,
         rate: &SVector<f64, M>,
     ) -> Result<LevelReport, NumericalFailure> {
+        self.push_within(jacobian, rate, &RateBounds::unbounded())
+    }
+
+    /// As [`Self::push`], with the level's addition scaled by the largest factor in
+    /// [0, 1] that keeps every joint rate within `bounds` (a rate already past a
+    /// bound may not move further past it): task scaling, the second remedy of
+    /// saturation in the null space (Flacco et al., 2012). The level keeps its
+    /// directions, so the levels below it see the same null space as unscaled.
+    pub fn push_within<const M: usize>(
+        &mut self,
+        jacobian: &SMatrix<f64, M, N>,
+        rate: &SVector<f64, M>,
+        bounds: &RateBounds<N>,
+    ) -> Result<LevelReport, NumericalFailure> {
         const { assert!(M <= N, "a task has at most n rows") };
         let scale = jacobian.norm();
         let remaining = rate - jacobian * self.velocity;
@@ -126,10 +174,11 @@ impl<const N: usize> PrioritySolver<N> {
         let x = jacobian * self.basis;
         // Used directions w_k (coordinates of Z), as columns.
         let mut used = JointMatrix::<N>::zeros();
+        let mut addition = SVector::<f64, N>::zeros();
         let mut rank = 0;
-        let mut take = |sigma: f64, u_dot_e: f64, w: SVector<f64, N>, solver: &mut Self| {
-            if let Some(inverse) = solver.settings.inverse(sigma, scale) {
-                solver.velocity += solver.basis * w * (inverse * u_dot_e);
+        let mut take = |sigma: f64, u_dot_e: f64, w: SVector<f64, N>, basis: &JointMatrix<N>| {
+            if let Some(inverse) = self.settings.inverse(sigma, scale) {
+                addition += basis * w * (inverse * u_dot_e);
                 used.set_column(rank, &w);
                 rank += 1;
             }
@@ -138,16 +187,17 @@ impl<const N: usize> PrioritySolver<N> {
             let svd = row_svd(&x).ok_or(NumericalFailure)?;
             let u_t_e = svd.u_t * remaining;
             for k in 0..M {
-                take(svd.sigma[k], u_t_e[k], svd.v_t.row(k).transpose(), self);
+                take(svd.sigma[k], u_t_e[k], svd.v_t.row(k).transpose(), &self.basis);
             }
         } else {
             // X^T = W Sigma U^T: its rows beyond `dim` are zero and stay so.
             let svd = row_svd(&x.transpose()).ok_or(NumericalFailure)?;
             for k in 0..self.dim {
                 let u_dot_e = svd.v_t.row(k).transpose().dot(&remaining);
-                take(svd.sigma[k], u_dot_e, svd.u_t.row(k).transpose(), self);
+                take(svd.sigma[k], u_dot_e, svd.u_t.row(k).transpose(), &self.basis);
             }
         }
+        self.velocity += addition * bounds.largest_scaling(&self.velocity, &addition);
         if rank > 0 {
             self.remove_directions(&used, rank);
         }

@@ -31,6 +31,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
+use super::hierarchy::RateBounds;
 use mechlab_kinematics::{JointVector, RobotModel};
 
 /// How the joint-limit level works.
@@ -133,6 +134,41 @@ impl<const N: usize> JointLimitLevel<N> {
             added = true;
         }
         added
+    }
+
+    /// The rate bounds of the joints not held: the joint's velocity limit and, for a
+    /// joint within the margin of its bound (twice the margin of its limit), the rate
+    /// [`Self::activate_violations`] would hold it at. The levels below the
+    /// exploration are scaled to keep within them instead of holding a joint, which
+    /// would take a degree of freedom from the exploration's null space.
+    pub fn rate_bounds(
+        &self,
+        model: &RobotModel<N>,
+        settings: &JointLimitSettings,
+        q_v: &JointVector<N>,
+        q: &JointVector<N>,
+    ) -> RateBounds<N> {
+        let mut bounds = RateBounds::unbounded();
+        let zone = settings.gain * settings.margin;
+        for i in 0..N {
+            if self.active[i] {
+                continue;
+            }
+            let joint = &model.joints[i];
+            if joint.velocity > 0.0 {
+                bounds.upper[i] = joint.velocity;
+                bounds.lower[i] = -joint.velocity;
+            }
+            let fastest_up = settings.gain * (joint.upper - settings.margin - q_v[i].max(q[i]));
+            let fastest_down = settings.gain * (joint.lower + settings.margin - q_v[i].min(q[i]));
+            if fastest_up < zone {
+                bounds.upper[i] = bounds.upper[i].min(fastest_up);
+            }
+            if fastest_down > -zone {
+                bounds.lower[i] = bounds.lower[i].max(fastest_down);
+            }
+        }
+        bounds
     }
 
     /// How far q_v or q reaches into the margin of the held joints [rad] (the level's task error).

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::estimator::{EstimatorKind, TangentEstimator};
-use super::hierarchy::{PinvSettings, PrioritySolver};
+use super::hierarchy::{PinvSettings, PrioritySolver, RateBounds};
 use super::limits::{Blocked, BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
 use super::task::{Goal, Subspace, Task, TaskContext, TaskType, pinv, rotation_about, rotational, translational};
 use super::{ControlError, Controller, Diagnostics, LevelDiagnostics, Measurement};
@@ -220,6 +220,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
             diagnostics: &mut self.diagnostics,
             count: 0,
             ctx,
+            bounds: RateBounds::unbounded(),
         };
         let intrusion = limits.intrusion(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q);
         if limits.any() {
@@ -242,6 +243,8 @@ impl<const N: usize> ConstrainedManipulation<N> {
             Goal::Value(goal),
         )?)?;
 
+        // Tasks 2-4 are scaled to stay within the joint-limit level's bounds.
+        stack.bounds = limits.rate_bounds(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q);
         push_orientation(&mut stack, cfg, &self.initial_rotation, d)?;
         push_posture(&mut stack, &self.model)?;
         push_nullspace(&mut stack, cfg, &self.centre)?;
@@ -529,6 +532,8 @@ struct Stack<'a, const N: usize> {
     diagnostics: &'a mut Diagnostics,
     count: usize,
     ctx: &'a TaskContext<N>,
+    /// Rate bounds the levels pushed from now on are scaled to keep within.
+    bounds: RateBounds<N>,
 }
 
 impl<const N: usize> Stack<'_, N> {
@@ -545,7 +550,7 @@ impl<const N: usize> Stack<'_, N> {
         rate: &nalgebra::SVector<f64, M>,
         error: f64,
     ) -> Result<(), ControlError> {
-        let report = self.solver.push(jacobian, rate)?;
+        let report = self.solver.push_within(jacobian, rate, &self.bounds)?;
         self.diagnostics.levels[self.count] = LevelDiagnostics {
             error,
             rank: report.rank,

@@ -2,7 +2,7 @@
 //! the null-space projector, and the task Jacobians of Table I against finite
 //! differences. Builds with nalgebra and the robot crates only (no simulator).
 
-use mechlab_control::hierarchy::{JointMatrix, PinvSettings, PrioritySolver};
+use mechlab_control::hierarchy::{JointMatrix, PinvSettings, PrioritySolver, RateBounds};
 use mechlab_control::task::{
     Goal, Subspace, Task, TaskContext, TaskLevel, TaskType, rotation_about, rotational, translational,
 };
@@ -322,4 +322,46 @@ fn subspaces_and_tasks_are_checked() {
     assert!(Task::<NJ, 6, 6>::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_err());
     // The same joint task on a 6-joint arm has the right dimension.
     assert!(Task::<6, 6, 6>::new(TaskType::JointPosition, joints, 1.0, Goal::Value(Vector6::zeros())).is_ok());
+}
+
+#[test]
+fn a_scaled_level_keeps_every_rate_within_its_bounds_and_its_directions() {
+    let model = model();
+    let mut rng = Lcg(7);
+    for _ in 0..50 {
+        let ctx = context(&model, &mut rng);
+        let l = levels(&model, &ctx, &mut rng);
+        let mut free = solve_prefix(&l, 1);
+        let before = *free.velocity();
+        free.push(&l.1.jacobian, &l.1.rate).unwrap();
+        let addition = free.velocity() - before;
+        // Bounds that the unscaled level passes on one joint: at a quarter of its change.
+        let j = addition.iamax();
+        let mut bounds = RateBounds::unbounded();
+        if addition[j] > 0.0 {
+            bounds.upper[j] = before[j] + 0.25 * addition[j];
+        } else {
+            bounds.lower[j] = before[j] + 0.25 * addition[j];
+        }
+        let mut scaled = solve_prefix(&l, 1);
+        scaled.push_within(&l.1.jacobian, &l.1.rate, &bounds).unwrap();
+        let expected = before + addition * 0.25;
+        assert!(
+            (scaled.velocity() - expected).amax() < 1e-9,
+            "{}",
+            scaled.velocity() - expected
+        );
+        // The level's directions are used up all the same: the null space below is the unscaled one.
+        assert!((scaled.projector() - free.projector()).amax() < 1e-9);
+        // A rate already past its bound is not moved further past it.
+        let mut past = RateBounds::unbounded();
+        if addition[j] > 0.0 {
+            past.upper[j] = before[j] - 1.0;
+        } else {
+            past.lower[j] = before[j] + 1.0;
+        }
+        let mut held = solve_prefix(&l, 1);
+        held.push_within(&l.1.jacobian, &l.1.rate, &past).unwrap();
+        assert!((held.velocity() - before).amax() < 1e-12);
+    }
 }
