@@ -12,8 +12,8 @@ use crate::reach::{PathOptions, PathReach, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
-    AnyRobot, ArmRequest, JointVector, LoadedArm, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget,
-    UrdfKey, UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
+    AnyRobot, ArmRequest, JointVector, LoadedArm, POSTURE_ZONE, PackagePath, RobotModel, StartCriteria, StartFailure,
+    ToolTarget, UrdfKey, UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
 };
 
 mod model;
@@ -316,8 +316,13 @@ pub fn path_options(scene: &Scene) -> PathOptions {
 /// whether the check refuses what the controller can do (`scripts/check_agreement.py`).
 pub const SKIP_PATH_CHECK: &str = "MECHLAB_SKIP_PATH_CHECK";
 
-/// The best start pose from `seed` (or from the workbench's candidates without it)
-/// from which the tool can follow the whole opening.
+/// The start pose from `seed` (or from the workbench's candidates without it) from
+/// which the tool follows the whole opening: the best-ranked one whose path keeps every
+/// joint `controller.joint_limit_margin` inside its limits and the manipulability above
+/// the posture task's zone; failing that, of those above that manipulability the one
+/// whose path keeps farthest from the limits, and failing that the best-ranked one.
+/// The path check's own bound is half the margin, and the run's q trails the path
+/// under load.
 fn follow_from<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
@@ -331,14 +336,28 @@ fn follow_from<const N: usize>(
     let candidates = start_candidates(robot, &target, seed, &criteria)
         .map_err(|failure| start_error(scene, robot, seed.is_some(), &criteria, &failure))?;
     let options = path_options(scene);
+    let comfortable = |path: &PathReach| path.manipulability >= POSTURE_ZONE.manipulability;
     let mut first_failure = None;
+    let (mut first, mut widest) = (None, None);
     for (q, _) in &candidates {
         match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
-            Ok(path) => return Ok((*q, path)),
+            Ok(path) if comfortable(&path) && path.limit_margin >= scene.controller.joint_limit_margin => {
+                return Ok((*q, path));
+            }
+            Ok(path) => {
+                first.get_or_insert((*q, path));
+                let wider = |(_, w): &(JointVector<N>, PathReach)| path.limit_margin > w.limit_margin;
+                if comfortable(&path) && widest.as_ref().is_none_or(wider) {
+                    widest = Some((*q, path));
+                }
+            }
             Err(failure) => {
                 first_failure.get_or_insert(failure);
             }
         }
+    }
+    if let Some(start) = widest.or(first) {
+        return Ok(start);
     }
     let failure = first_failure.expect("at least one start was checked");
     if std::env::var_os(SKIP_PATH_CHECK).is_some() {
