@@ -21,6 +21,7 @@ pub enum Column {
     MechVel,
     FPerpEst,
     FPerpMeas,
+    ContactForce,
 }
 
 /// Suffixes of the tool pose's columns.
@@ -30,7 +31,7 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 
 impl Column {
     /// Every group, in the trace's order.
-    pub const ALL: [Column; 14] = [
+    pub const ALL: [Column; 15] = [
         Column::T,
         Column::Q,
         Column::Qv,
@@ -45,6 +46,7 @@ impl Column {
         Column::MechVel,
         Column::FPerpEst,
         Column::FPerpMeas,
+        Column::ContactForce,
     ];
 
     /// The group's name: a scalar column's own, else the prefix of its columns.
@@ -64,6 +66,7 @@ impl Column {
             Column::MechVel => "mech_vel",
             Column::FPerpEst => "f_perp_est",
             Column::FPerpMeas => "f_perp_meas",
+            Column::ContactForce => "contact_force",
         }
     }
 
@@ -110,6 +113,7 @@ impl Column {
             Column::MechVel => s.mech_vel,
             Column::FPerpEst => s.f_perp_est,
             Column::FPerpMeas => s.f_perp_meas,
+            Column::ContactForce => s.contacts.total,
         };
         out.push(scalar);
     }

@@ -4,6 +4,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{Event, StepSample};
 use crate::control::strategy::{OrientationMode, twist_reference};
+use crate::sim::contacts::ArmContact;
 
 /// Longest moving-average window in steps (0.01 s at the smallest dt of 0.0001 s).
 const MAX_WINDOW: usize = 100;
@@ -151,6 +152,62 @@ impl GraspForce {
     /// The largest finite windowed force so far [N].
     pub fn peak(&self) -> f64 {
         self.peak
+    }
+}
+
+/// The total contact force between the arm and everything but the grasped handle:
+/// windowed as the grasp force (for the stop rule and the peak), its per-step RMS,
+/// and the first step with a contact.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactForce {
+    /// The total along x (a scalar in the vector window).
+    window: MovingAverage,
+    peak: f64,
+    sum_sq: f64,
+    /// Time and the strongest pair of the first step with a contact.
+    first: Option<(f64, ArmContact)>,
+}
+
+impl ContactForce {
+    pub fn new(steps: usize) -> Self {
+        ContactForce {
+            window: MovingAverage::new(steps),
+            peak: 0.0,
+            sum_sq: 0.0,
+            first: None,
+        }
+    }
+
+    pub fn observe<const N: usize>(&mut self, s: &StepSample<N>) {
+        let total = s.contacts.total;
+        let windowed = self.window.push(&(Vector3::x() * total)).x;
+        if windowed.is_finite() {
+            self.peak = self.peak.max(windowed);
+            self.sum_sq += total * total;
+        }
+        if self.first.is_none()
+            && let Some(contact) = s.contacts.strongest
+        {
+            self.first = Some((s.t, contact));
+        }
+    }
+
+    /// The windowed total [N].
+    pub fn current(&self) -> f64 {
+        self.window.mean().x
+    }
+
+    pub fn peak(&self) -> f64 {
+        self.peak
+    }
+
+    /// RMS over `steps` steps [N].
+    pub fn rms(&self, steps: f64) -> f64 {
+        (self.sum_sq / steps).sqrt()
+    }
+
+    pub fn first(&self) -> Option<(f64, ArmContact)> {
+        self.first
     }
 }
 

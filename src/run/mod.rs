@@ -21,7 +21,7 @@ pub use sample::{StepSample, perpendicular};
 pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
-use metrics::{GraspForce, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
+use metrics::{ContactForce, GraspForce, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation};
 use stop::{Judged, rules};
 
 use crate::control::Controller;
@@ -29,6 +29,7 @@ use crate::control::strategy::build_controller;
 use crate::robot::JointVector;
 use crate::setup::{RunModel, Setup};
 use crate::sim::World;
+use crate::sim::contacts::{ArmContact, Owner};
 
 /// The metrics of a run and the state of its stop rules, fed every step.
 #[derive(Clone, Debug)]
@@ -36,6 +37,7 @@ pub struct Monitors<const N: usize> {
     perpendicular: PerpendicularForce,
     orientation: OrientationAccuracy,
     grasp: GraspForce,
+    contact: ContactForce,
     saturation: Saturation<N>,
     latch: LatchRelease,
 }
@@ -47,6 +49,7 @@ impl<const N: usize> Monitors<N> {
             perpendicular: PerpendicularForce::default(),
             orientation: OrientationAccuracy::new(scene.controller.orientation, model.initial_rotation),
             grasp: GraspForce::new(model.force_window),
+            contact: ContactForce::new(model.force_window),
             saturation: Saturation::default(),
             latch: LatchRelease::new(scene.mechanism.latch.map(|l| l.engage)),
         }
@@ -64,6 +67,7 @@ impl<const N: usize> Monitors<N> {
         self.perpendicular.observe(sample);
         self.orientation.observe(sample);
         self.grasp.observe(sample);
+        self.contact.observe(sample);
         self.saturation.observe(&report.saturated);
         let event = self.latch.observe(state.sensed.mechanism.position);
         let judged = Judged {
@@ -71,6 +75,7 @@ impl<const N: usize> Monitors<N> {
             report,
             after: &state.sensed,
             grasp_force: self.grasp.current(),
+            contact_force: self.contact.current(),
             saturation: &self.saturation,
             t: state.time(model.dt),
         };
@@ -103,9 +108,23 @@ impl<const N: usize> Monitors<N> {
             peak_force_measured: self.grasp.peak(),
             wall_time_s: wall,
             rms_orientation_error: self.orientation.rms(steps),
+            peak_contact_force: self.contact.peak(),
+            rms_contact_force: self.contact.rms(steps),
+            first_contact_time: self.contact.first().map(|(t, _)| t),
+            first_contact: self.contact.first().map(|(_, c)| contact_pair(model.setup, &c)),
             q0: model.setup.q0.iter().copied().collect(),
         }
     }
+}
+
+/// `"<link> / <object>"`: the arm link of `contact` and what it touches.
+pub fn contact_pair<const N: usize>(setup: &Setup<N>, contact: &ArmContact) -> String {
+    let links = setup.robot.links();
+    let other = match contact.other {
+        Owner::Link(j) => &links[j].name,
+        Owner::Object(k) => &setup.obstacle_names[k],
+    };
+    format!("{} / {other}", links[contact.link].name)
 }
 
 /// What [`Run::advance`] tells of a step.

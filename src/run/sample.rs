@@ -3,6 +3,7 @@
 use nalgebra::{Isometry3, Vector3};
 
 use crate::control::Diagnostics;
+use crate::sim::contacts::ContactSummary;
 use crate::robot::JointVector;
 
 /// Everything known about one control step (row `step` of the trace; its
@@ -32,6 +33,8 @@ pub struct StepSample<const N: usize> {
     pub f_perp_est: f64,
     pub f_perp_meas: f64,
     pub diagnostics: Diagnostics,
+    /// The arm's contacts over this step (ground truth).
+    pub contacts: ContactSummary,
 }
 
 /// Magnitude of the part of `force` orthogonal to the unit `tangent`.

@@ -187,6 +187,7 @@ pub fn step<const N: usize>(model: &RunModel<N>, state: &mut State<N>) -> StepRe
         f_perp_est: perpendicular(&f_est, &before.tangent),
         f_perp_meas: perpendicular(&f_meas, &before.tangent),
         diagnostics,
+        contacts: *state.world.contacts(),
     };
     StepReport {
         sample,

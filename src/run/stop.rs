@@ -1,7 +1,7 @@
 //! The rules that end a run, each its own type judging every step, in order of precedence.
 
 use super::metrics::Saturation;
-use super::{End, Event, Outcome, Sensed, StepReport};
+use super::{End, Event, Outcome, Sensed, StepReport, contact_pair};
 use crate::control::ControlError;
 use crate::control::limits::Blocked;
 use crate::error::{rounded, shown};
@@ -16,6 +16,8 @@ pub struct Judged<'a, const N: usize> {
     pub after: &'a Sensed<N>,
     /// The windowed grasp force [N].
     pub grasp_force: f64,
+    /// The windowed total contact force of the arm [N].
+    pub contact_force: f64,
     pub saturation: &'a Saturation<N>,
     /// Time after the step [s].
     pub t: f64,
@@ -27,13 +29,14 @@ pub trait StopRule<const N: usize> {
 }
 
 /// The rules in order of precedence: the first that ends the run tells why.
-pub fn rules<const N: usize>() -> [&'static dyn StopRule<N>; 7] {
+pub fn rules<const N: usize>() -> [&'static dyn StopRule<N>; 8] {
     [
         &UnusableStart,
         &Diverged,
         &ControllerFailed,
         &Opened,
         &SafetyStop,
+        &ContactStop,
         &TorqueSaturated,
         &Timeout,
     ]
@@ -118,6 +121,25 @@ impl<const N: usize> StopRule<N> for SafetyStop {
             return aborted(format!(
                 "measured grasp force {} N (over {FORCE_WINDOW_S} s) exceeded stop.max_force = {} N",
                 rounded(step.grasp_force, 1),
+                shown(max)
+            ));
+        }
+        None
+    }
+}
+
+/// The windowed contact force of the arm exceeded `stop.max_contact_force`.
+struct ContactStop;
+
+impl<const N: usize> StopRule<N> for ContactStop {
+    fn check(&self, step: &Judged<N>) -> Option<End> {
+        let max = step.model.setup.scene.stop.max_contact_force;
+        let pair = step.report.sample.contacts.strongest?;
+        if step.contact_force > max {
+            return aborted(format!(
+                "contact: {}: contact force {} N (over {FORCE_WINDOW_S} s) exceeded stop.max_contact_force = {} N",
+                contact_pair(step.model.setup, &pair),
+                rounded(step.contact_force, 1),
                 shown(max)
             ));
         }

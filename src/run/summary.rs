@@ -64,6 +64,13 @@ pub struct Summary {
     /// actual orientation [rad] (see [`orientation_error`](super::orientation_error));
     /// `None` without a goal (`controller.orientation = "comply"`).
     pub rms_orientation_error: Option<f64>,
+    /// Peak of the windowed total contact force between the arm and everything but the
+    /// grasped handle [N], and its RMS over the run (per step).
+    pub peak_contact_force: f64,
+    pub rms_contact_force: f64,
+    /// When the arm first touched something [s], and the pair `"<link> / <object>"`.
+    pub first_contact_time: Option<f64>,
+    pub first_contact: Option<String>,
     /// The start configuration used, one angle per joint. Not a CSV column (a
     /// list); [`Summary::to_json`] writes it last.
     #[serde(skip)]

@@ -14,7 +14,7 @@ use nalgebra::{Isometry3, Unit, Vector3};
 use urdf_rs::JointType;
 
 use crate::package::PackagePath;
-use crate::shapes::{MeshSource, visual_shapes};
+use crate::shapes::{Element, ElementKind, MeshSource, shapes, visual_shapes};
 use crate::tree::{Tree, pose, read_urdf, type_name};
 use crate::values::check_values;
 use mechlab_input::bounds::MASS_RANGE;
@@ -54,7 +54,7 @@ pub struct ObjectRequest<'a> {
     pub handle_link: Option<&'a str>,
 }
 
-/// One link of an articulated object, for drawing.
+/// One link of an articulated object, to draw and to collide.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectLink {
     pub name: String,
@@ -62,6 +62,8 @@ pub struct ObjectLink {
     pub moving: bool,
     /// Visual shapes, world frame with the mechanism closed.
     pub visuals: Vec<Shape>,
+    /// Collision shapes (`<collision>`), world frame with the mechanism closed.
+    pub collisions: Vec<Shape>,
 }
 
 /// The `<limit>` of the opening joint.
@@ -254,7 +256,7 @@ fn held_position(joint: &urdf_rs::Joint) -> f64 {
     }
 }
 
-/// Every link with its visual shapes placed in the world; meshes are looked for
+/// Every link with its visual and collision shapes placed in the world; meshes are looked for
 /// beside `path` (relative paths, `file://`, and `package://` in the folders above it).
 fn object_links(
     urdf: &urdf_rs::Robot,
@@ -279,10 +281,23 @@ fn object_links(
                 .into_iter()
                 .flatten()
                 .collect();
+            let element = Element {
+                link: &link.name,
+                kind: ElementKind::Collision,
+            };
+            let collisions = link
+                .collision
+                .iter()
+                .map(|c| shapes(element, &c.geometry, frame * pose(&c.origin), None, Some(&meshes)))
+                .collect::<Result<Vec<Vec<_>>, String>>()?
+                .into_iter()
+                .flatten()
+                .collect();
             Ok(ObjectLink {
                 name: link.name.clone(),
                 moving: moving.contains(link.name.as_str()),
                 visuals,
+                collisions,
             })
         })
         .collect()

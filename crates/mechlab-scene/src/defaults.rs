@@ -78,6 +78,22 @@ pub const DEFAULT_MIN_SPEED: f64 = 0.005;
 
 /// `stop.max_force` [N].
 pub const DEFAULT_MAX_FORCE: f64 = 100.0;
+/// `stop.max_contact_force` [N].
+pub const DEFAULT_MAX_CONTACT_FORCE: f64 = 150.0;
+/// `controller.safety_distance` [m].
+pub const DEFAULT_SAFETY_DISTANCE: f64 = 0.03;
+/// Largest `controller.safety_distance` [m].
+pub const MAX_SAFETY_DISTANCE: f64 = 0.5;
+/// `environment.friction` [1].
+pub const DEFAULT_ENVIRONMENT_FRICTION: f64 = 0.5;
+/// Largest friction coefficient of an `[[environment]]` entry [1].
+pub const MAX_ENVIRONMENT_FRICTION: f64 = 10.0;
+/// Smallest edge, radius or length of an `[[environment]]` shape or a mechanism's frame [m].
+pub const MIN_OBJECT_SIZE: f64 = 0.001;
+/// Smallest width or height of a mechanism's front, and depth of its frame [m].
+pub const MIN_FRONT_SIZE: f64 = 0.05;
+/// Largest edge, radius or length of an `[[environment]]` shape or a mechanism's frame [m].
+pub const MAX_OBJECT_SIZE: f64 = 20.0;
 
 /// `sensing.encoder_noise` [rad].
 pub const DEFAULT_ENCODER_NOISE: f64 = 0.0;

@@ -2,7 +2,9 @@
 //! A table is read into its typed form by [`schema`], then checked by [`validate`];
 //! every problem is an [`InputError`] naming the file, the dotted key and the reason.
 
+pub mod collide;
 pub mod defaults;
+pub mod furniture;
 mod io;
 mod overrides;
 pub mod reach;
@@ -48,6 +50,18 @@ pub struct Scene {
     pub sensing: SensingSettings,
     /// `[sweep]`: key -> values, in file order.
     pub sweep: Vec<(String, Vec<Value>)>,
+    /// `[[environment]]`: the fixed objects of the world, in file order.
+    pub environment: Vec<EnvironmentObject>,
+}
+
+/// A fixed object of the world (`[[environment]]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvironmentObject {
+    pub name: String,
+    /// Its shape, placed in the world.
+    pub shape: mechlab_robot::Shape,
+    /// Coulomb friction coefficient.
+    pub friction: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -98,6 +112,8 @@ pub struct RobotSettings {
     pub armature: Vec<f64>,
     /// Coulomb friction torque per joint [N m] (Rapier's multibody joint friction): one number or one per joint.
     pub joint_friction: Vec<f64>,
+    /// Contacts between arm links that are not neighbours in the chain.
+    pub self_collision: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,8 +168,9 @@ pub struct Mechanism {
     /// Lateral backlash of the guide [m]: the moving part may shift across the axis
     /// within +-play/2 of its nominal path; 0 = none.
     pub play: f64,
-    /// The links of an object from URDF with their visual shapes (world frame, closed);
-    /// empty for a mechanism given by the v1 keys.
+    /// The links of an object from URDF with their shapes (world frame, closed), or
+    /// the frame and moving part of one given by its keys ([`furniture`]); empty
+    /// for one given by its keys with `mechanism.frame = false`.
     pub links: Vec<ObjectLink>,
     /// The object's URDF file (`mechanism.urdf`), for a mechanism from one.
     pub urdf: Option<PathBuf>,
@@ -259,6 +276,10 @@ pub struct ControllerSettings {
     pub estimator: EstimatorKind,
     /// Fixed d, or the first estimate.
     pub direction: Unit<Vector3<f64>>,
+    /// The collision-avoidance level above the exploration.
+    pub collision_avoidance: bool,
+    /// Where that level becomes active [m].
+    pub safety_distance: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -267,6 +288,8 @@ pub struct StopSettings {
     pub opening: f64,
     /// Abort once the measured grasp force exceeds this [N].
     pub max_force: f64,
+    /// Abort once a contact force between the arm and anything but the grasped handle exceeds this [N].
+    pub max_contact_force: f64,
 }
 
 /// The joint encoders as the controller sees them (`[sensing]`); all zero is ideal sensing.

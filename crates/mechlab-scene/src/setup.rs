@@ -8,12 +8,13 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
+use crate::collide::{ArmShapes, Obstacle, first_intersection, obstacles};
 use crate::reach::{PathOptions, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
     AnyRobot, ArmRequest, JointVector, LoadedArm, PackagePath, RobotModel, StartCriteria, StartFailure, ToolTarget,
-    UrdfKey, UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
+    UrdfKey, UrdfProblem, arm_from_urdf, forward_kinematics, load_arm, resolve, rotation_from_rpy, start_candidates,
 };
 
 mod model;
@@ -39,6 +40,9 @@ pub struct Setup<const N: usize> {
     /// What was changed in the robot's description to make it usable (see
     /// [`mechlab_robot::LoadedArm`]).
     pub warnings: Vec<String>,
+    /// The names of the objects an arm link may touch, as indexed by the contacts
+    /// (the order of [`crate::collide::obstacles`]).
+    pub obstacle_names: Vec<String>,
 }
 
 /// A set-up scene for a robot of one of the supported joint counts.
@@ -191,6 +195,23 @@ fn start_error<const N: usize>(
     }
 }
 
+/// The arm's and the scene's collision shapes; a shape parry cannot build is an input
+/// error on the robot's URDF, the mechanism's, or the environment entry.
+fn collision_geometry<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+) -> Result<(ArmShapes, Vec<Obstacle>), InputError> {
+    let arm = ArmShapes::new(robot).map_err(|e| InputError::new(&scene.path, "robot.urdf", e.to_string()))?;
+    let obstacles = obstacles(scene).map_err(|(name, index, reason)| {
+        let key = match scene.environment.iter().position(|o| o.name == name) {
+            Some(i) => format!("environment[{i}]"),
+            None => "mechanism.urdf".to_string(),
+        };
+        InputError::new(&scene.path, key, format!("'{name}': collision shape {index}: {reason}"))
+    })?;
+    Ok((arm, obstacles))
+}
+
 impl<const N: usize> Setup<N> {
     /// Checks `scene`'s per-joint keys against `robot` and solves the start pose;
     /// `warnings` are the robot loader's.
@@ -225,10 +246,18 @@ impl<const N: usize> Setup<N> {
         let criteria = StartCriteria::default();
         let candidates = start_candidates(&robot, &target, seed.as_ref(), &criteria)
             .map_err(|failure| start_error(&scene, &robot, seed.is_some(), &criteria, &failure))?;
-        // The best start from which the tool can follow the whole opening.
+        let (arm_shapes, obstacles) = collision_geometry(&scene, &robot)?;
+        // The best start that intersects nothing and from which the tool can follow the whole opening.
         let mut first_failure = None;
+        let mut first_collision = None;
         let mut q0 = None;
         for (q, _) in &candidates {
+            let poses = forward_kinematics(&robot, q);
+            let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+            if let Some(hit) = first_intersection(&robot, &arm_shapes, &links, &obstacles) {
+                first_collision.get_or_insert(hit);
+                continue;
+            }
             match follow_opening(&robot, &scene.mechanism, q, scene.stop.opening, &PathOptions::default()) {
                 Ok(_) => {
                     q0 = Some(*q);
@@ -238,6 +267,18 @@ impl<const N: usize> Setup<N> {
                     first_failure.get_or_insert(failure);
                 }
             }
+        }
+        if let (None, None, Some((link, object))) = (&q0, &first_failure, &first_collision) {
+            let (key, what) = if seed.is_some() {
+                ("robot.initial_q", "the start it leads to")
+            } else {
+                ("mechanism.handle", "every start that reaches the handle")
+            };
+            return Err(InputError::new(
+                &scene.path,
+                key,
+                format!("{what} intersects: link '{link}' is inside '{object}'"),
+            ));
         }
         let Some(q0) = q0 else {
             let failure = first_failure.expect("at least one start was checked");
@@ -263,6 +304,7 @@ impl<const N: usize> Setup<N> {
             joint_friction,
             q0,
             warnings,
+            obstacle_names: obstacles.into_iter().map(|o| o.name).collect(),
         })
     }
 }

@@ -6,6 +6,8 @@
 //!
 //! Rapier works in f32 with glam types; everything here converts at the boundary.
 
+mod build;
+pub mod contacts;
 mod grasp;
 pub mod sensing;
 pub mod shapes;
@@ -13,11 +15,14 @@ pub mod shapes;
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
+use build::{build_arm, build_grasp, build_mechanism};
+use contacts::ContactSummary;
 use grasp::SlipContact;
 use mechlab_control::Measurement;
-use mechlab_robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
+use mechlab_robot::{JointVector, LinkPoses, forward_kinematics};
+use mechlab_scene::Latch;
+use mechlab_scene::collide::{ArmShapes, Obstacle};
 use mechlab_scene::setup::Setup;
-use mechlab_scene::{Grasp, GraspKind, Latch, Mechanism, MechanismKind};
 use sensing::Sensing;
 
 type RVector = rapier3d::math::Vector;
@@ -78,6 +83,8 @@ pub struct MechanismState {
 #[derive(Clone, Copy, Debug)]
 struct MechanismJoint {
     handle: MultibodyJointHandle,
+    /// The fixed frame and the moving part.
+    frame: RigidBodyHandle,
     body: RigidBodyHandle,
     /// Index into the joint's spatial coordinates: 0 (linear x) or 3 (angular x).
     coordinate: usize,
@@ -112,6 +119,8 @@ pub struct World<const N: usize> {
     joint_rates: JointVector<N>,
     /// The encoder model, unless sensing is ideal (`[sensing]` all zero).
     sensing: Option<Sensing<N>>,
+    /// The arm's contacts over the last step.
+    contacts: ContactSummary,
 }
 
 impl<const N: usize> Clone for World<N> {
@@ -145,240 +154,31 @@ impl<const N: usize> Clone for World<N> {
             dt: self.dt,
             joint_rates: self.joint_rates,
             sensing: self.sensing.clone(),
+            contacts: self.contacts,
         }
     }
-}
-
-/// Rapier mass properties of a body: centre of mass in its frame, mass, and inertia tensor
-/// about the centre of mass in its axes. A tensor diagonal in the body's axes keeps them
-/// as principal axes; the eigen solve would pick an arbitrary frame among equal moments.
-fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
-    let diagonal = inertia.diagonal();
-    if *inertia == Matrix3::from_diagonal(&diagonal) {
-        MassProperties::new(to_rvector(com), mass as f32, to_rvector(&diagonal))
-    } else {
-        MassProperties::with_inertia_matrix(to_rvector(com), mass as f32, to_rmatrix(inertia))
-    }
-}
-
-/// The arm's bodies and joints in a physics world.
-struct Arm<const N: usize> {
-    base: RigidBodyHandle,
-    links: [RigidBodyHandle; N],
-    joints: [MultibodyJointHandle; N],
-    joint_axes: [RVector; N],
-}
-
-/// Adds the arm as a multibody with a fixed base, placed at `q0`, with the reflected
-/// motor inertia `armature` and the Coulomb friction torque `friction` of its joints
-/// (Rapier's per-dof multibody armature, added to the mass matrix diagonal, and its
-/// dry joint friction, a velocity constraint bounded by the friction torque).
-fn build_arm<const N: usize>(
-    physics: &mut PhysicsWorld,
-    robot: &RobotModel<N>,
-    q0: &JointVector<N>,
-    armature: &JointVector<N>,
-    friction: &JointVector<N>,
-) -> Arm<N> {
-    let poses = forward_kinematics(robot, q0);
-    let base = physics.insert_body(RigidBodyBuilder::fixed().pose(to_rpose(&poses.base)));
-    let links: [RigidBodyHandle; N] = std::array::from_fn(|i| {
-        let inertial = &robot.links()[i + 1].inertial;
-        let mass = MassProperties::with_inertia_matrix(
-            to_rvector(&inertial.com),
-            inertial.mass as f32,
-            to_rmatrix(&inertial.inertia),
-        );
-        physics.insert_body(
-            RigidBodyBuilder::dynamic()
-                .pose(to_rpose(&poses.moving[i]))
-                .additional_mass_properties(mass)
-                .can_sleep(false),
-        )
-    });
-    let joints: [MultibodyJointHandle; N] = std::array::from_fn(|i| {
-        let joint = &robot.joints[i];
-        let align = x_onto(&joint.axis);
-        let frame1 = joint.origin * Isometry3::from_parts(Translation3::identity(), align);
-        let frame2 = Isometry3::from_parts(Translation3::identity(), align);
-        let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_frame1(to_rpose(&frame1))
-            .local_frame2(to_rpose(&frame2))
-            .contacts_enabled(false);
-        if robot.is_limited(i) {
-            data = data.limits(JointAxis::AngX, [joint.lower as f32, joint.upper as f32]);
-        }
-        let parent = if i == 0 { base } else { links[i - 1] };
-        physics
-            .insert_multibody_joint(parent, links[i], data)
-            .expect("a serial chain has no loop")
-    });
-    let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
-    arm.forward_kinematics(&physics.bodies, true);
-    let mut displacement = vec![0.0f32; arm.ndofs()];
-    let dofs = joints.map(|handle| {
-        let link_id = physics.multibody_joints.get(handle).expect("joint").1;
-        let (arm, _) = physics.multibody_joints.get(joints[0]).expect("arm multibody");
-        arm.link(link_id).expect("link").assembly_id()
-    });
-    for (i, &dof) in dofs.iter().enumerate() {
-        displacement[dof] = q0[i] as f32;
-    }
-    let (arm, _) = physics.multibody_joints.get_mut(joints[0]).expect("arm multibody");
-    arm.apply_displacements(&displacement);
-    // No hidden joint damping: the impedance law is the only damping.
-    arm.damping_mut().fill(0.0);
-    for (i, &dof) in dofs.iter().enumerate() {
-        arm.armature_mut()[dof] = armature[i] as f32;
-        arm.frictions_mut()[dof] = friction[i] as f32;
-    }
-    arm.forward_kinematics(&physics.bodies, true);
-    arm.update_rigid_bodies(&mut physics.bodies, true);
-    Arm {
-        base,
-        links,
-        joints,
-        joint_axes: robot.joints.each_ref().map(|j| to_rvector(&j.axis)),
-    }
-}
-
-/// Adds the mechanism: a fixed frame and the moving part on one joint, with its
-/// limits, dry friction, viscous damping and return spring. The moving part's frame
-/// sits at [`Mechanism::body_origin`] with world axes and carries its full mass properties.
-/// With play (prismatic guides), the joint's two linear axes across the opening axis
-/// are free between Rapier joint limits at +-play/2: lateral backlash.
-fn build_mechanism(physics: &mut PhysicsWorld, m: &Mechanism) -> MechanismJoint {
-    let align = x_onto(&m.axis);
-    let origin = m.body_origin();
-    let (mut mask, axis, coordinate, hinge) = match m.kind {
-        MechanismKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0, None),
-        MechanismKind::Revolute { .. } => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3, Some(origin)),
-    };
-    let lateral = [JointAxis::LinY, JointAxis::LinZ];
-    if m.play > 0.0 {
-        mask.remove(JointAxesMask::LIN_Y | JointAxesMask::LIN_Z);
-    }
-    // Rapier orders a joint's free dofs by axis: linear x, y, z, then angular x, y, z.
-    let opening_dof = (!mask.bits() & ((1u8 << coordinate) - 1)).count_ones() as usize;
-    let frame = physics.insert_body(RigidBodyBuilder::fixed());
-    let body = physics.insert_body(
-        RigidBodyBuilder::dynamic()
-            .translation(to_rvector(&origin))
-            .additional_mass_properties(mass_properties(&(m.com - origin), m.mass, &m.inertia_tensor))
-            .can_sleep(false),
-    );
-    let mut data = GenericJointBuilder::new(mask)
-        .local_frame1(to_rpose(&Isometry3::from_parts(Translation3::from(origin), align)))
-        .local_frame2(to_rpose(&Isometry3::from_parts(Translation3::identity(), align)))
-        .limits(axis, [m.range[0] as f32, m.range[1] as f32])
-        .contacts_enabled(false);
-    if m.play > 0.0 {
-        let half = (m.play / 2.0) as f32;
-        for a in lateral {
-            data = data.limits(a, [-half, half]);
-        }
-    }
-    let handle = physics
-        .insert_multibody_joint(frame, body, data)
-        .expect("the mechanism joint has no loop");
-    let (mb, link_id) = physics.multibody_joints.get_mut(handle).expect("mechanism");
-    mb.forward_kinematics(&physics.bodies, true);
-    let dof = mb.link(link_id).expect("link").assembly_id() + opening_dof;
-    mb.damping_mut().fill(0.0);
-    mb.damping_mut()[dof] = m.damping as f32;
-    mb.frictions_mut()[dof] = m.friction as f32;
-    if let Some(link) = mb.link_mut(link_id) {
-        link.joint.set_spring(coordinate, m.spring as f32, 0.0);
-    }
-    MechanismJoint {
-        handle,
-        body,
-        coordinate,
-        opening_dof,
-        handle_local: m.handle - origin,
-        closed_pose: Isometry3::from_parts(Translation3::from(origin), UnitQuaternion::identity()),
-        axis: m.axis.into_inner(),
-        hinge,
-    }
-}
-
-/// Closes the grasp between the tool link (tool point at `tcp_offset` in it, at
-/// world pose `tcp`) and the mechanism's moving part, satisfied at the start:
-/// rigid, or a 6-d spring-damper (Rapier joint motors). A grasp that can slip
-/// has the joint's x axis along the handle, held instead by the contact `slip`.
-fn build_grasp(
-    physics: &mut PhysicsWorld,
-    grasp: &Grasp,
-    slip: Option<&SlipContact>,
-    tool: RigidBodyHandle,
-    tcp_offset: &Isometry3<f64>,
-    tcp: &Isometry3<f64>,
-    mechanism: &MechanismJoint,
-) -> ImpulseJointHandle {
-    let handle_in_part = mechanism.closed_pose.inverse() * tcp;
-    let (mut frame1, mut frame2) = (*tcp_offset, handle_in_part);
-    let mut locked = match grasp.kind {
-        GraspKind::Rigid => JointAxesMask::LOCKED_FIXED_AXES,
-        GraspKind::Compliant { .. } => JointAxesMask::empty(),
-    };
-    if let Some(slip) = grasp.slip {
-        let along = Isometry3::from_parts(Translation3::identity(), x_onto(&(tcp.rotation.inverse() * slip.axis)));
-        frame1 *= along;
-        frame2 *= along;
-        locked.remove(JointAxesMask::LIN_X);
-    }
-    let mut builder = GenericJointBuilder::new(locked)
-        .local_frame1(to_rpose(&frame1))
-        .local_frame2(to_rpose(&frame2))
-        .contacts_enabled(false);
-    if let GraspKind::Compliant {
-        linear_stiffness,
-        angular_stiffness,
-        linear_damping,
-        angular_damping,
-    } = grasp.kind
-    {
-        for (axes, k, c) in [
-            (
-                [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ],
-                linear_stiffness,
-                linear_damping,
-            ),
-            (
-                [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ],
-                angular_stiffness,
-                angular_damping,
-            ),
-        ] {
-            for a in axes {
-                builder = builder
-                    .motor_model(a, MotorModel::ForceBased)
-                    .motor_position(a, 0.0, k as f32, c as f32);
-            }
-        }
-    }
-    if let Some(slip) = slip {
-        builder = slip.motor(builder);
-    }
-    physics
-        .impulse_joints
-        .insert(tool, mechanism.body, builder.build(), true)
 }
 
 impl<const N: usize> World<N> {
-    /// Builds the world of a set-up scene with the arm at its start pose and the grasp closed.
-    pub fn new(setup: &Setup<N>) -> World<N> {
+    /// Builds the world of a set-up scene with the arm at its start pose and the grasp
+    /// closed, every collider in place (see [`contacts`]). `shapes` and `obstacles` are
+    /// the arm's and the scene's collision geometry (`ArmShapes::new`, `collide::obstacles`).
+    pub fn with_colliders(setup: &Setup<N>, shapes: &ArmShapes, obstacles: &[Obstacle]) -> World<N> {
         let scene = &setup.scene;
         let robot = &setup.robot;
         let mut physics = PhysicsWorld::new();
         physics.gravity = to_rvector(&scene.sim.gravity);
         physics.integration_parameters.dt = scene.sim.dt as f32;
         physics.integration_parameters.num_solver_iterations = scene.sim.solver_iterations;
-        // Nothing collides (no colliders): continuous collision detection has nothing to do.
+        // No continuous collision detection: at 1 ms a link moving 2 m/s advances 2 mm
+        // a step, less than the thinnest board of a carcass.
         physics.integration_parameters.max_ccd_substeps = 0;
 
         let arm = build_arm(&mut physics, robot, &setup.q0, &setup.armature, &setup.joint_friction);
         let mechanism = build_mechanism(&mut physics, &scene.mechanism);
+        let bodies: Vec<RigidBodyHandle> = std::iter::once(arm.base).chain(arm.links).collect();
+        contacts::add_arm(&mut physics, shapes, &bodies, scene.robot.self_collision);
+        add_obstacles(&mut physics, obstacles, &mechanism);
         let tcp = forward_kinematics(robot, &setup.q0).tcp;
         let tool = arm.links[N - 1];
         let slip = scene.grasp.slip.map(|slip| SlipContact::new(&slip, &scene.grasp.kind));
@@ -404,11 +204,30 @@ impl<const N: usize> World<N> {
             dt: scene.sim.dt,
             joint_rates: JointVector::zeros(),
             sensing: None,
+            contacts: ContactSummary::default(),
         };
         if !scene.sensing.is_ideal() {
             world.sensing = Some(Sensing::new(scene.sensing, &world.joint_angles()));
         }
         world
+    }
+
+    /// [`World::with_colliders`] with the scene's own collision geometry; panics if a
+    /// shape cannot be built (`Setup` has checked that they can).
+    pub fn new(setup: &Setup<N>) -> World<N> {
+        let shapes = ArmShapes::new(&setup.robot).expect("the set-up checked the arm's shapes");
+        let obstacles = mechlab_scene::collide::obstacles(&setup.scene).expect("the set-up checked the obstacles");
+        World::with_colliders(setup, &shapes, &obstacles)
+    }
+
+    /// The arm's contacts over the last step.
+    pub fn contacts(&self) -> &ContactSummary {
+        &self.contacts
+    }
+
+    /// Every arm contact point of the last step with the force on the arm there (for drawing).
+    pub fn contact_points(&self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        contacts::points(&self.physics, self.dt)
     }
 
     /// Joint angles and rates as the robot gets them: encoder angles, and rates
@@ -539,6 +358,7 @@ impl<const N: usize> World<N> {
         self.physics.step();
         let after = self.joint_angles();
         self.joint_rates = (after - before) / self.dt;
+        self.contacts = contacts::summary(&self.physics, self.dt);
         if let Some(sensing) = &mut self.sensing {
             sensing.record(&after);
         }
@@ -549,5 +369,20 @@ impl<const N: usize> World<N> {
                 slip.follow(joint, &tool, &part);
             }
         }
+    }
+}
+
+/// Adds the obstacles' colliders: the mechanism's fixed links on its frame, its moving
+/// ones on the moving part (their joint keeps the two apart), the environment's
+/// objects on a fixed body of their own.
+fn add_obstacles(physics: &mut PhysicsWorld, obstacles: &[Obstacle], mechanism: &MechanismJoint) {
+    let environment = physics.insert_body(RigidBodyBuilder::fixed());
+    for (k, obstacle) in obstacles.iter().enumerate() {
+        let (body, pose) = match (obstacle.moving, obstacle.environment) {
+            (true, _) => (mechanism.body, mechanism.closed_pose),
+            (false, false) => (mechanism.frame, Isometry3::identity()),
+            (false, true) => (environment, Isometry3::identity()),
+        };
+        contacts::add_obstacle(physics, k, obstacle, body, &pose);
     }
 }

@@ -96,7 +96,12 @@ pub fn from_table<T: DeserializeOwned>(path: &Path, table: Table) -> Result<T, I
             match segment {
                 Segment::Map { key } => parts.push(key.clone()),
                 Segment::Enum { variant: v } => variant = Some((parts.len(), v.clone())),
-                Segment::Seq { .. } | Segment::Unknown => {}
+                Segment::Seq { index } => {
+                    if let Some(last) = parts.last_mut() {
+                        last.push_str(&format!("[{index}]"));
+                    }
+                }
+                Segment::Unknown => {}
             }
         }
         let error = e.into_inner();
@@ -105,7 +110,9 @@ pub fn from_table<T: DeserializeOwned>(path: &Path, table: Table) -> Result<T, I
             Problem::Reason(reason) => (joined(key, error.below), reason),
             Problem::Missing(field) => (joined(key, Some(field)), "missing required key".into()),
             Problem::Unknown { key: field, expected } => {
+                // An entry of an array of tables is looked up as its array.
                 let section = parts[..parts.len().saturating_sub(1)].join(".");
+                let section = section.split('[').next().unwrap_or_default().to_string();
                 // The variant of the table the key is in, if it is kinded.
                 let kind = variant.filter(|(at, _)| *at + 1 == parts.len()).map(|(_, v)| v);
                 (key, keys::refusal(&section, kind.as_deref(), &field, expected))

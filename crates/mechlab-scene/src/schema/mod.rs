@@ -17,7 +17,8 @@ use toml::{Table, Value};
 use mechlab_control::strategy::{NullspaceMode, OrientationMode, StrategyKind};
 use mechlab_input::InputError;
 use values::{
-    Choice, HingeSide, NamedNumbers, Number, Numbers, Pair, PerJoint, Raw, Required, Text, Texts, Vec3, Whole,
+    Choice, EnvironmentShape, Flag, HingeSide, NamedNumbers, Number, Numbers, Pair, PerJoint, Raw, Required, Text,
+    Texts, Vec3, Whole,
 };
 
 /// The tables of a scene; one the file leaves out is read as empty.
@@ -86,6 +87,23 @@ pub struct SceneFile {
     pub stop: StopFile,
     pub sensing: SensingFile,
     pub sweep: Option<Raw>,
+    pub environment: Option<Vec<EnvironmentFile>>,
+}
+
+/// One `[[environment]]` entry: a fixed object of the world.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentFile {
+    pub name: Required<Text>,
+    pub shape: Required<Choice<EnvironmentShape>>,
+    pub size: Option<Vec3>,
+    pub radius: Option<Number>,
+    pub length: Option<Number>,
+    pub path: Option<Text>,
+    pub scale: Option<Vec3>,
+    pub position: Option<Vec3>,
+    pub rpy: Option<Vec3>,
+    pub friction: Option<Number>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -114,6 +132,7 @@ pub struct RobotFile {
     pub package_path: Option<Texts>,
     pub armature: Option<PerJoint>,
     pub joint_friction: Option<PerJoint>,
+    pub self_collision: Option<Flag>,
 }
 
 /// `[mechanism]`: by `kind`, or an articulated object when `urdf` is given.
@@ -138,6 +157,9 @@ pub struct PrismaticFile {
     pub spring: Option<Number>,
     pub latch: Option<LatchFile>,
     pub play: Option<Number>,
+    pub frame: Option<Flag>,
+    pub front_size: Option<Pair>,
+    pub frame_depth: Option<Number>,
 }
 
 /// A door: it opens about `axis` through `hinge`, or about the edge `hinge_side`
@@ -158,6 +180,9 @@ pub struct RevoluteFile {
     pub damping: Option<Number>,
     pub spring: Option<Number>,
     pub latch: Option<LatchFile>,
+    pub frame: Option<Flag>,
+    pub front_size: Option<Pair>,
+    pub frame_depth: Option<Number>,
 }
 
 /// One joint of an articulated object's URDF.
@@ -233,6 +258,8 @@ pub struct ControllerFile {
     pub blocked_travel: Option<Number>,
     pub blocked_pull: Option<Number>,
     pub blocked_lift_mass: Option<Number>,
+    pub collision_avoidance: Option<Flag>,
+    pub safety_distance: Option<Number>,
     pub estimator: Option<EstimatorFile>,
 }
 
@@ -266,6 +293,7 @@ pub struct StopFile {
     pub opening: Option<Number>,
     pub opening_deg: Option<Number>,
     pub max_force: Option<Number>,
+    pub max_contact_force: Option<Number>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -123,6 +123,10 @@ pub struct NamedNumbers(pub Vec<(String, f64)>);
 #[derive(Clone, Debug, PartialEq)]
 pub struct Raw(pub Value);
 
+/// `true` or `false`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flag(pub bool);
+
 read_with! {
     Number => |v: &Value| number(v).map(Number),
     Numbers => |v: &Value| numbers(v).map(Numbers),
@@ -159,6 +163,10 @@ read_with! {
         other => Err(format!("expected a table of numbers by name, found {}", type_name(other))),
     },
     Raw => |v: &Value| Ok::<_, String>(Raw(v.clone())),
+    Flag => |v: &Value| match v {
+        Value::Boolean(b) => Ok(Flag(*b)),
+        other => Err(format!("expected true or false, found {}", type_name(other))),
+    },
 }
 
 /// A key the file must give where its table applies: read as an `Option`, refused
@@ -247,6 +255,24 @@ impl Named for HingeSide {
         ("right", HingeSide::Right),
         ("top", HingeSide::Top),
         ("bottom", HingeSide::Bottom),
+    ];
+}
+
+/// The shape of an `[[environment]]` entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnvironmentShape {
+    Box,
+    Cylinder,
+    Sphere,
+    Mesh,
+}
+
+impl Named for EnvironmentShape {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("box", EnvironmentShape::Box),
+        ("cylinder", EnvironmentShape::Cylinder),
+        ("sphere", EnvironmentShape::Sphere),
+        ("mesh", EnvironmentShape::Mesh),
     ];
 }
 

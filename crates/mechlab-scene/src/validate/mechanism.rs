@@ -8,9 +8,10 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, Vector3};
 use super::{At, or};
 use crate::defaults::*;
 use crate::schema::keys::scope;
-use crate::schema::values::{Choice, HingeSide, Number, Pair, Required, Text, Vec3};
+use crate::furniture::{FrameSize, frame_links};
+use crate::schema::values::{Choice, Flag, HingeSide, Number, Pair, Required, Text, Vec3};
 use crate::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
-use crate::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind};
+use crate::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind, ObjectLink};
 use mechlab_input::{InputError, shown};
 use mechlab_robot::object::{Object, ObjectKey, ObjectRequest, read_object};
 use mechlab_robot::{plain_path, rotation_from_rpy};
@@ -24,11 +25,20 @@ pub(super) struct Facing {
 
 /// The `[mechanism]` table of the scene file `path`.
 pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile, facing: &Facing) -> Result<Mechanism, InputError> {
-    let (latch, play, mut mechanism) = match f {
-        MechanismFile::Prismatic(mut p) => (p.latch.take(), p.play, prismatic(s, p)?),
-        MechanismFile::Revolute(mut r) => (r.latch.take(), None, revolute(s, r, facing)?),
-        MechanismFile::Object(mut o) => (o.latch.take(), o.play, object(path, s, o)?),
+    let (latch, play, frame, mut mechanism) = match f {
+        MechanismFile::Prismatic(mut p) => {
+            let frame = FrameKeys::take(&mut p.frame, &mut p.front_size, &mut p.frame_depth);
+            (p.latch.take(), p.play, Some(frame), prismatic(s, p)?)
+        }
+        MechanismFile::Revolute(mut r) => {
+            let frame = FrameKeys::take(&mut r.frame, &mut r.front_size, &mut r.frame_depth);
+            (r.latch.take(), None, Some(frame), revolute(s, r, facing)?)
+        }
+        MechanismFile::Object(mut o) => (o.latch.take(), o.play, None, object(path, s, o)?),
     };
+    if let Some(frame) = frame {
+        mechanism.links = frame.links(s, &mechanism)?;
+    }
     let at_latch = At::new(s.file, "mechanism.latch");
     mechanism.latch = latch.map(|l| read_latch(&at_latch, l, mechanism.range)).transpose()?;
     // A hinge with lateral play in Rapier (free linear axes beside the angular one of
@@ -38,6 +48,54 @@ pub(super) fn mechanism(path: &Path, s: &At, f: MechanismFile, facing: &Facing) 
     }
     mechanism.play = or(play, DEFAULT_PLAY, |x| s.within("play", x, (0.0, MAX_PLAY), " m"))?;
     Ok(mechanism)
+}
+
+/// `mechanism.frame`, `front_size` and `frame_depth` of a mechanism given by its keys.
+struct FrameKeys {
+    frame: Option<Flag>,
+    front_size: Option<Pair>,
+    depth: Option<Number>,
+}
+
+impl FrameKeys {
+    fn take(frame: &mut Option<Flag>, front_size: &mut Option<Pair>, depth: &mut Option<Number>) -> Self {
+        FrameKeys {
+            frame: frame.take(),
+            front_size: front_size.take(),
+            depth: depth.take(),
+        }
+    }
+
+    /// The frame and moving part of `m` ([`frame_links`]), none with `frame = false`.
+    fn links(self, s: &At, m: &Mechanism) -> Result<Vec<ObjectLink>, InputError> {
+        let mut size = FrameSize::default_for(m);
+        let range = (MIN_FRONT_SIZE, MAX_OBJECT_SIZE);
+        if let Some(Pair(front)) = self.front_size {
+            for x in front {
+                s.within("front_size", Number(x), range, " m")?;
+            }
+            size.front = front;
+        }
+        if let Some(depth) = self.depth {
+            size.depth = s.within("frame_depth", depth, range, " m")?;
+        }
+        if let MechanismKind::Revolute { .. } = m.kind
+            && size.front[0] <= m.handle_radius()
+        {
+            return Err(s.error(
+                "front_size",
+                format!(
+                    "a door {} m wide does not reach its handle, {} m from the hinge",
+                    shown(size.front[0]),
+                    shown(m.handle_radius())
+                ),
+            ));
+        }
+        if self.frame.is_some_and(|f| !f.0) {
+            return Ok(Vec::new());
+        }
+        Ok(frame_links(m, &size))
+    }
 }
 
 /// Friction, damping and spring: non-negative, at most [`MAX_MAGNITUDE`].

@@ -2,6 +2,7 @@
 //! [`Scene`] once every value lies in its range and the keys agree with each other;
 //! what a file leaves out takes its default from [`super::defaults`].
 
+mod environment;
 mod mechanism;
 
 use std::path::{Path, PathBuf};
@@ -25,11 +26,11 @@ use mechlab_robot::plain_path;
 #[derive(Clone, Copy)]
 pub(super) struct At<'a> {
     file: &'a Path,
-    section: &'static str,
+    section: &'a str,
 }
 
 impl<'a> At<'a> {
-    fn new(file: &'a Path, section: &'static str) -> Self {
+    fn new(file: &'a Path, section: &'a str) -> Self {
         At { file, section }
     }
 
@@ -160,6 +161,7 @@ pub(super) fn scene(path: &Path, file: SceneFile) -> Result<Scene, InputError> {
         stop,
         sensing,
         sweep: sweep(path, file.sweep.map(|s| s.0))?,
+        environment: environment::environment(path, file.environment.unwrap_or_default())?,
     })
 }
 
@@ -268,6 +270,7 @@ fn robot(path: &Path, s: &At, f: RobotFile) -> Result<RobotSettings, InputError>
         package_path,
         armature,
         joint_friction,
+        self_collision: f.self_collision.is_none_or(|f| f.0),
     })
 }
 
@@ -342,6 +345,9 @@ fn controller(s: &At, f: ControllerFile, grasp: &Grasp) -> Result<ControllerSett
         s.within("blocked_lift_mass", x, (0.0, MAX_LIFT_MASS), " kg")
     })?;
     let (estimator, direction) = estimator(&At::new(s.file, "controller.estimator"), f.estimator, grasp)?;
+    let safety_distance = or(f.safety_distance, DEFAULT_SAFETY_DISTANCE, |x| {
+        s.within("safety_distance", x, (MIN_OBJECT_SIZE, MAX_SAFETY_DISTANCE), " m")
+    })?;
     Ok(ControllerSettings {
         strategy: f.strategy.map_or(DEFAULT_STRATEGY, |c| c.0),
         kappa,
@@ -355,6 +361,8 @@ fn controller(s: &At, f: ControllerFile, grasp: &Grasp) -> Result<ControllerSett
         blocked_lift_mass,
         estimator,
         direction,
+        collision_avoidance: f.collision_avoidance.is_none_or(|f| f.0),
+        safety_distance,
     })
 }
 
@@ -419,7 +427,14 @@ fn stop(s: &At, f: StopFile, mechanism: &Mechanism) -> Result<StopSettings, Inpu
         ));
     }
     let max_force = or(f.max_force, DEFAULT_MAX_FORCE, |x| s.positive("max_force", x))?;
-    Ok(StopSettings { opening, max_force })
+    let max_contact_force = or(f.max_contact_force, DEFAULT_MAX_CONTACT_FORCE, |x| {
+        s.positive("max_contact_force", x)
+    })?;
+    Ok(StopSettings {
+        opening,
+        max_force,
+        max_contact_force,
+    })
 }
 
 fn sensing(s: &At, f: SensingFile) -> Result<SensingSettings, InputError> {
