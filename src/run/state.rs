@@ -32,8 +32,16 @@ impl<const N: usize> Sensed<N> {
         let measured = world.measure();
         let mechanism = world.mechanism_state();
         let unusable = non_finite_state(world, &measured, &mechanism);
-        let kinematics =
+        let mut kinematics =
             TaskContext::new(robot, &measured.q, q_v, &model.strategy.stiffness, &model.strategy.pinv).ok();
+        let avoidance = &model.strategy.avoidance;
+        if let Some(k) = kinematics.as_mut()
+            && avoidance.enabled
+        {
+            let poses = forward_kinematics(robot, &measured.q);
+            let self_collision = model.setup.scene.robot.self_collision;
+            k.proximities = world.proximities(robot, &poses, avoidance.safety_distance, self_collision);
+        }
         let tcp = match &kinematics {
             Some(k) => k.tcp,
             None => forward_kinematics(robot, &measured.q).tcp,

@@ -5,6 +5,7 @@
 //! (measured q and qd, its own q_v and its model) and moves q_v; the
 //! [`impedance`] law turns q_v into joint torques.
 
+pub mod avoidance;
 pub mod estimator;
 pub mod hierarchy;
 pub mod impedance;

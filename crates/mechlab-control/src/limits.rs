@@ -81,6 +81,11 @@ impl<const N: usize> JointLimitLevel<N> {
         }
     }
 
+    /// Which joints are held.
+    pub fn held(&self) -> [bool; N] {
+        self.active
+    }
+
     /// Whether any joint is held.
     pub fn any(&self) -> bool {
         self.active.iter().any(|a| *a)

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, SMatrix, Unit, UnitQuaternion, Vector3};
 
+use super::avoidance::{AvoidanceLevel, AvoidanceSettings};
 use super::estimator::{EstimatorKind, TangentEstimator};
 use super::hierarchy::{PinvSettings, PrioritySolver};
 use super::limits::{BlockedSettings, JointLimitLevel, JointLimitSettings, ProgressWatch, limit_reached};
@@ -78,6 +79,8 @@ pub struct StrategyConfig<const N: usize> {
     pub level_pinv: PinvSettings,
     /// The joint-limit level above the exploration (hierarchical strategy).
     pub joint_limits: JointLimitSettings,
+    /// The collision-avoidance rows beside it (hierarchical strategy).
+    pub avoidance: AvoidanceSettings,
     /// When the exploration counts as blocked (both strategies).
     pub blocked: BlockedSettings,
 }
@@ -157,17 +160,21 @@ impl<const N: usize> ConstrainedManipulation<N> {
         }
     }
 
-    /// Joint limits (top priority, an active set, see [`super::limits`]) above the
-    /// levels of section III.B-D; the resulting qd_v.
+    /// Joint limits and collision avoidance (top priority, an active set, see
+    /// [`super::limits`] and [`super::avoidance`]) above the levels of section
+    /// III.B-D; the resulting qd_v.
     fn limited_rate(&mut self, ctx: &TaskContext<N>, d: &Vector3<f64>) -> Result<JointVector<N>, ControlError> {
         let pull = self.exploration_pull(&ctx.force(), d);
         let mut limits = JointLimitLevel::inactive();
-        let mut rate = self.hierarchical_rate(ctx, d, pull, &limits)?;
+        let mut avoid = AvoidanceLevel::inactive();
+        let mut rate = self.hierarchical_rate(ctx, d, pull, (&limits, &avoid))?;
         for _ in 0..N {
-            if !limits.activate_violations(&self.model, &self.config.joint_limits, &ctx.q_v, &ctx.q, &rate) {
+            let joints = limits.activate_violations(&self.model, &self.config.joint_limits, &ctx.q_v, &ctx.q, &rate);
+            let pairs = avoid.activate_violations(&self.config.avoidance, &ctx.proximities, &rate);
+            if !joints && !pairs {
                 break;
             }
-            rate = self.hierarchical_rate(ctx, d, pull, &limits)?;
+            rate = self.hierarchical_rate(ctx, d, pull, (&limits, &avoid))?;
         }
         self.held = limits.first();
         Ok(rate)
@@ -195,7 +202,7 @@ impl<const N: usize> ConstrainedManipulation<N> {
         ctx: &TaskContext<N>,
         d: &Vector3<f64>,
         pull: f64,
-        limits: &JointLimitLevel<N>,
+        (limits, avoid): (&JointLimitLevel<N>, &AvoidanceLevel),
     ) -> Result<JointVector<N>, ControlError> {
         let cfg = &self.config;
         let mut stack = Stack {
@@ -204,10 +211,13 @@ impl<const N: usize> ConstrainedManipulation<N> {
             count: 0,
             ctx,
         };
-        let intrusion = limits.intrusion(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q);
-        if limits.any() {
-            let (jacobian, rate) = limits.level();
-            stack.push_level(&jacobian, &rate, intrusion)?;
+        let intrusion = limits
+            .intrusion(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q)
+            .max(avoid.intrusion(&cfg.avoidance, &ctx.proximities));
+        if limits.any() || avoid.any() {
+            let mut level = limits.level();
+            avoid.fill(&cfg.avoidance, &ctx.proximities, &limits.held().map(|h| !h), &mut level);
+            stack.push_level(&level.0, &level.1, intrusion)?;
         } else {
             stack.skip_level();
         }

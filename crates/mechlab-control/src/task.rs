@@ -11,6 +11,7 @@
 //! Â = S^T A and, with the classical law sigma_d_dot = Lambda sigma~ (eq. 6),
 //! asks for the rate S^T Lambda sigma~ (eq. 7).
 
+use super::avoidance::Proximities;
 use nalgebra::{Isometry3, SMatrix, SVector, Vector3};
 
 use super::hierarchy::{NumericalFailure, PinvSettings};
@@ -240,6 +241,8 @@ pub struct TaskContext<const N: usize> {
     pub torque: JointVector<N>,
     /// h = (J^T)^+ K (q_v - q), the static wrench the robot applies.
     pub wrench: Vector6,
+    /// The arm's links near objects or each other at q (none unless the world hands them in).
+    pub proximities: Proximities<N>,
 }
 
 impl<const N: usize> TaskContext<N> {
@@ -266,6 +269,7 @@ impl<const N: usize> TaskContext<N> {
             virtual_jacobian: tcp_jacobian(model, &virtual_poses),
             torque,
             wrench: jacobian_t_pinv * torque,
+            proximities: Proximities::default(),
         })
     }
 

@@ -48,35 +48,50 @@ fn groups(arm: bool, self_collision: bool) -> InteractionGroups {
     InteractionGroups::new(arm_group, filter, InteractionTestMode::And)
 }
 
-fn insert(physics: &mut PhysicsWorld, body: RigidBodyHandle, shape: &PlacedShape, builder: ColliderBuilder) {
+fn insert(
+    physics: &mut PhysicsWorld,
+    body: RigidBodyHandle,
+    shape: &PlacedShape,
+    builder: ColliderBuilder,
+) -> ColliderHandle {
     let collider = builder
         .position(to_rpose(&shape.pose))
         .density(0.0)
         .friction_combine_rule(CoefficientCombineRule::Max);
-    physics.insert_collider(collider, Some(body));
+    physics.insert_collider(collider, Some(body))
 }
 
-/// Adds the arm's colliders: `bodies[i]` carries link i's shapes (0 = base).
-pub fn add_arm(physics: &mut PhysicsWorld, shapes: &ArmShapes, bodies: &[RigidBodyHandle], self_collision: bool) {
+/// Adds the arm's colliders: `bodies[i]` carries link i's shapes (0 = base); returns
+/// each collider with its link.
+pub fn add_arm(
+    physics: &mut PhysicsWorld,
+    shapes: &ArmShapes,
+    bodies: &[RigidBodyHandle],
+    self_collision: bool,
+) -> Vec<(ColliderHandle, usize)> {
+    let mut added = Vec::new();
     for (i, (link, body)) in shapes.links.iter().zip(bodies).enumerate() {
         for shape in link {
             let builder = ColliderBuilder::new(shape.shape.clone())
                 .friction(0.0)
                 .collision_groups(groups(true, self_collision))
                 .user_data(LINK_TAG + i as u128);
-            insert(physics, *body, shape, builder);
+            added.push((insert(physics, *body, shape, builder), i));
         }
     }
+    added
 }
 
-/// Adds obstacle `index` on `body` whose world pose is `body_pose` (its shapes are in the world frame).
+/// Adds obstacle `index` on `body` whose world pose is `body_pose` (its shapes are in
+/// the world frame); returns its colliders.
 pub fn add_obstacle(
     physics: &mut PhysicsWorld,
     index: usize,
     obstacle: &Obstacle,
     body: RigidBodyHandle,
     body_pose: &Isometry3<f64>,
-) {
+) -> Vec<ColliderHandle> {
+    let mut added = Vec::new();
     for shape in &obstacle.shapes {
         let local = PlacedShape {
             pose: body_pose.inverse() * shape.pose,
@@ -86,8 +101,9 @@ pub fn add_obstacle(
             .friction(obstacle.friction as f32)
             .collision_groups(groups(false, true))
             .user_data(OBJECT_TAG + index as u128);
-        insert(physics, body, &local, builder);
+        added.push(insert(physics, body, &local, builder));
     }
+    added
 }
 
 /// One touching pair with an arm link over the last step.

@@ -8,6 +8,7 @@
 
 mod build;
 pub mod contacts;
+mod proximity;
 mod grasp;
 pub mod sensing;
 pub mod shapes;
@@ -19,7 +20,9 @@ use build::{build_arm, build_grasp, build_mechanism};
 use contacts::ContactSummary;
 use grasp::SlipContact;
 use mechlab_control::Measurement;
-use mechlab_robot::{JointVector, LinkPoses, forward_kinematics};
+use mechlab_control::avoidance::Proximities;
+use mechlab_robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
+use proximity::ProximityColliders;
 use mechlab_scene::Latch;
 use mechlab_scene::collide::{ArmShapes, Obstacle};
 use mechlab_scene::setup::Setup;
@@ -121,6 +124,10 @@ pub struct World<const N: usize> {
     sensing: Option<Sensing<N>>,
     /// The arm's contacts over the last step.
     contacts: ContactSummary,
+    /// The colliders the avoidance's distance queries run over.
+    proximity: ProximityColliders,
+    /// Whether the grasp is closed.
+    grasped: bool,
 }
 
 impl<const N: usize> Clone for World<N> {
@@ -155,6 +162,8 @@ impl<const N: usize> Clone for World<N> {
             joint_rates: self.joint_rates,
             sensing: self.sensing.clone(),
             contacts: self.contacts,
+            proximity: self.proximity.clone(),
+            grasped: self.grasped,
         }
     }
 }
@@ -177,8 +186,10 @@ impl<const N: usize> World<N> {
         let arm = build_arm(&mut physics, robot, &setup.q0, &setup.armature, &setup.joint_friction);
         let mechanism = build_mechanism(&mut physics, &scene.mechanism);
         let bodies: Vec<RigidBodyHandle> = std::iter::once(arm.base).chain(arm.links).collect();
-        contacts::add_arm(&mut physics, shapes, &bodies, scene.robot.self_collision);
-        add_obstacles(&mut physics, obstacles, &mechanism);
+        let proximity = ProximityColliders {
+            arm: contacts::add_arm(&mut physics, shapes, &bodies, scene.robot.self_collision),
+            obstacles: add_obstacles(&mut physics, obstacles, &mechanism),
+        };
         let tcp = forward_kinematics(robot, &setup.q0).tcp;
         let tool = arm.links[N - 1];
         let slip = scene.grasp.slip.map(|slip| SlipContact::new(&slip, &scene.grasp.kind));
@@ -205,6 +216,8 @@ impl<const N: usize> World<N> {
             joint_rates: JointVector::zeros(),
             sensing: None,
             contacts: ContactSummary::default(),
+            proximity,
+            grasped: true,
         };
         if !scene.sensing.is_ideal() {
             world.sensing = Some(Sensing::new(scene.sensing, &world.joint_angles()));
@@ -223,6 +236,25 @@ impl<const N: usize> World<N> {
     /// The arm's contacts over the last step.
     pub fn contacts(&self) -> &ContactSummary {
         &self.contacts
+    }
+
+    /// The arm's links within `safety` [m] of an obstacle or (with `self_collision`) of
+    /// each other, with the distances' gradients at the links' poses `poses` (at the
+    /// measured configuration).
+    pub fn proximities(
+        &self,
+        robot: &RobotModel<N>,
+        poses: &LinkPoses<N>,
+        safety: f64,
+        self_collision: bool,
+    ) -> Proximities<N> {
+        proximity::proximities(
+            &self.physics,
+            &self.proximity,
+            robot,
+            poses,
+            (safety, self_collision, self.grasped),
+        )
     }
 
     /// Every arm contact point of the last step with the force on the arm there (for drawing).
@@ -317,6 +349,7 @@ impl<const N: usize> World<N> {
     /// Opens the grasp: the arm and the mechanism move apart from now on.
     pub fn release_grasp(&mut self) {
         self.physics.impulse_joints.remove(self.grasp, true);
+        self.grasped = false;
     }
 
     /// Whether Rapier disabled a body whose state went non-finite.
@@ -375,14 +408,21 @@ impl<const N: usize> World<N> {
 /// Adds the obstacles' colliders: the mechanism's fixed links on its frame, its moving
 /// ones on the moving part (their joint keeps the two apart), the environment's
 /// objects on a fixed body of their own.
-fn add_obstacles(physics: &mut PhysicsWorld, obstacles: &[Obstacle], mechanism: &MechanismJoint) {
+fn add_obstacles(
+    physics: &mut PhysicsWorld,
+    obstacles: &[Obstacle],
+    mechanism: &MechanismJoint,
+) -> Vec<(ColliderHandle, bool)> {
     let environment = physics.insert_body(RigidBodyBuilder::fixed());
+    let mut added = Vec::new();
     for (k, obstacle) in obstacles.iter().enumerate() {
         let (body, pose) = match (obstacle.moving, obstacle.environment) {
             (true, _) => (mechanism.body, mechanism.closed_pose),
             (false, false) => (mechanism.frame, Isometry3::identity()),
             (false, true) => (environment, Isometry3::identity()),
         };
-        contacts::add_obstacle(physics, k, obstacle, body, &pose);
+        let colliders = contacts::add_obstacle(physics, k, obstacle, body, &pose);
+        added.extend(colliders.into_iter().map(|h| (h, obstacle.moving)));
     }
+    added
 }

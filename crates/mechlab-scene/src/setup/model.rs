@@ -4,6 +4,7 @@
 use nalgebra::UnitQuaternion;
 
 use crate::setup::Setup;
+use mechlab_control::avoidance::AvoidanceSettings;
 use mechlab_control::hierarchy::PinvSettings;
 use mechlab_control::impedance::JointImpedance;
 use mechlab_control::limits::{BlockedSettings, JointLimitSettings};
@@ -30,6 +31,8 @@ pub const LEVEL_PINV: PinvSettings = PinvSettings {
 };
 /// Rate at which q_v may approach a joint's bound of the joint-limit level [1/s].
 pub const JOINT_LIMIT_GAIN: f64 = 1.0;
+/// Rate at which an arm link may close on an object inside the safety distance [1/s].
+pub const AVOIDANCE_GAIN: f64 = 2.0;
 /// Joint rates beyond this multiple of the velocity limits count as divergence.
 pub const DIVERGENCE_RATE_FACTOR: f64 = 10.0;
 /// The mechanism counts as open within this of `stop.opening` [m or rad].
@@ -119,6 +122,11 @@ fn strategy_config<const N: usize>(setup: &Setup<N>) -> StrategyConfig<N> {
         joint_limits: JointLimitSettings {
             margin: c.joint_limit_margin,
             gain: JOINT_LIMIT_GAIN,
+        },
+        avoidance: AvoidanceSettings {
+            enabled: c.collision_avoidance,
+            safety_distance: c.safety_distance,
+            gain: AVOIDANCE_GAIN,
         },
         blocked: BlockedSettings {
             travel: c.blocked_travel,
