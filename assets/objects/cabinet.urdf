@@ -15,7 +15,7 @@
   (its limit is [-1.75, 0] rad), as in many PartNet-Mobility doors; mechlab flips
   such a joint so that opening counts positive. <dynamics>: the drawers' runners
   2 N of dry friction and 2 N s/m of damping, the door's hinge 0.5 N m and
-  0.5 N m s/rad.
+  0.5 N m s/rad. Every <visual> box has a <collision> box of the same size and place.
 -->
 <robot name="cabinet">
   <material name="white"><color rgba="0.9 0.9 0.88 1"/></material>
@@ -32,36 +32,64 @@
       <geometry><box size="0.45 0.018 0.8"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.225 0.391 0.4" rpy="0 0 0"/>
+      <geometry><box size="0.45 0.018 0.8"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.225 -0.391 0.4" rpy="0 0 0"/>
       <geometry><box size="0.45 0.018 0.8"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.225 -0.391 0.4" rpy="0 0 0"/>
+      <geometry><box size="0.45 0.018 0.8"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.225 0 0.791" rpy="0 0 0"/>
       <geometry><box size="0.45 0.764 0.018"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.225 0 0.791" rpy="0 0 0"/>
+      <geometry><box size="0.45 0.764 0.018"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.225 0 0.009" rpy="0 0 0"/>
       <geometry><box size="0.45 0.764 0.018"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.225 0 0.009" rpy="0 0 0"/>
+      <geometry><box size="0.45 0.764 0.018"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.441 0 0.4" rpy="0 0 0"/>
       <geometry><box size="0.018 0.764 0.764"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.441 0 0.4" rpy="0 0 0"/>
+      <geometry><box size="0.018 0.764 0.764"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.216 0 0.4" rpy="0 0 0"/>
       <geometry><box size="0.432 0.018 0.764"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.216 0 0.4" rpy="0 0 0"/>
+      <geometry><box size="0.432 0.018 0.764"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.216 0.2045 0.4" rpy="0 0 0"/>
       <geometry><box size="0.432 0.373 0.018"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.216 0.2045 0.4" rpy="0 0 0"/>
+      <geometry><box size="0.432 0.373 0.018"/></geometry>
+    </collision>
   </link>
   <link name="drawer_top">
     <inertial>
@@ -74,26 +102,46 @@
       <geometry><box size="0.02 0.39 0.37"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="0.01 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.39 0.37"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 0.175 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.4 0.012 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 0.175 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.012 0.25"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 -0.175 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.4 0.012 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 -0.175 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.012 0.25"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 0 -0.149" rpy="0 0 0"/>
       <geometry><box size="0.4 0.338 0.012"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 0 -0.149" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.338 0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.404 0 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.012 0.338 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.404 0 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.338 0.25"/></geometry>
+    </collision>
   </link>
   <link name="drawer_top_handle">
     <inertial>
@@ -106,6 +154,10 @@
       <geometry><box size="0.02 0.14 0.02"/></geometry>
       <material name="steel"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.14 0.02"/></geometry>
+    </collision>
   </link>
   <link name="drawer_bottom">
     <inertial>
@@ -118,26 +170,46 @@
       <geometry><box size="0.02 0.39 0.37"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="0.01 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.39 0.37"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 0.175 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.4 0.012 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 0.175 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.012 0.25"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 -0.175 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.4 0.012 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 -0.175 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.012 0.25"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.21 0 -0.149" rpy="0 0 0"/>
       <geometry><box size="0.4 0.338 0.012"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.21 0 -0.149" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.338 0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.404 0 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.012 0.338 0.25"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="-0.404 0 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.338 0.25"/></geometry>
+    </collision>
   </link>
   <link name="drawer_bottom_handle">
     <inertial>
@@ -150,6 +222,10 @@
       <geometry><box size="0.02 0.14 0.02"/></geometry>
       <material name="steel"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.14 0.02"/></geometry>
+    </collision>
   </link>
   <link name="door">
     <inertial>
@@ -162,6 +238,10 @@
       <geometry><box size="0.02 0.395 0.76"/></geometry>
       <material name="oak"/>
     </visual>
+    <collision>
+      <origin xyz="0.01 0.1975 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.395 0.76"/></geometry>
+    </collision>
   </link>
   <link name="door_handle">
     <inertial>
@@ -174,6 +254,10 @@
       <geometry><box size="0.02 0.02 0.16"/></geometry>
       <material name="steel"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.02 0.16"/></geometry>
+    </collision>
   </link>
 
   <joint name="drawer_top_joint" type="prismatic">

@@ -2,10 +2,13 @@
 //! the joint-limit rows (see [`super::limits`]), above the exploration.
 //!
 //! The world hands in, for each arm link near an object or another link, the
-//! distance d between them and its gradient g = dd/dq (n^T (J_b - J_a) at the two
-//! closest points, n from a to b). A pair within the safety distance d_s whose
-//! solved rate would close it faster than gain (d - d_s / 2) is held at that rate,
-//! g^T qd_v = -gain (d - d_s / 2): it may approach to half the safety distance and
+//! distance d between them at the measured q and its gradient g = dd/dq
+//! (n^T (J_b - J_a) at the two closest points, n from a to b). The rows act on the
+//! distance at q_v, d_v = d + g^T (q_v - q): the arm follows q_v through the
+//! impedance, and a bound on d alone would push q_v on without end where the closed
+//! loop holds q. A pair with d_v within the safety distance d_s whose solved rate
+//! would close it faster than gain (d_v - d_s / 2) is held at that rate,
+//! g^T qd_v = -gain (d_v - d_s / 2): it may approach to half the safety distance and
 //! is pushed back inside it. Pairs are activated as the joint limits are, in an
 //! active set; a pair farther away never constrains anything. The rows share the
 //! top level with the joint limits (both are hard bounds; the levels below keep
@@ -26,6 +29,13 @@ pub struct Proximity<const N: usize> {
     pub distance: f64,
     /// dd/dq [m/rad].
     pub gradient: JointVector<N>,
+}
+
+impl<const N: usize> Proximity<N> {
+    /// The distance at q_v, to first order: d + g^T (q_v - q), with `offset` = q_v - q.
+    pub fn virtual_distance(&self, offset: &JointVector<N>) -> f64 {
+        self.distance + self.gradient.dot(offset)
+    }
 }
 
 /// The pairs within reach this tick, fixed capacity.
@@ -102,8 +112,9 @@ impl AvoidanceLevel {
         self.active.iter().any(|a| *a)
     }
 
-    fn bound<const N: usize>(settings: &AvoidanceSettings, p: &Proximity<N>) -> f64 {
-        -settings.gain * (p.distance - 0.5 * settings.safety_distance)
+    /// The rate bound of pair `p`, with `offset` = q_v - q.
+    fn bound<const N: usize>(settings: &AvoidanceSettings, p: &Proximity<N>, offset: &JointVector<N>) -> f64 {
+        -settings.gain * (p.virtual_distance(offset) - 0.5 * settings.safety_distance)
     }
 
     /// Activates every pair within the safety distance whose rate under `rate` passes
@@ -112,6 +123,7 @@ impl AvoidanceLevel {
         &mut self,
         settings: &AvoidanceSettings,
         pairs: &Proximities<N>,
+        offset: &JointVector<N>,
         rate: &JointVector<N>,
     ) -> bool {
         if !settings.enabled {
@@ -119,8 +131,8 @@ impl AvoidanceLevel {
         }
         let mut added = false;
         for (i, p) in pairs.as_slice().iter().enumerate() {
-            if !self.active[i] && p.distance < settings.safety_distance && p.gradient.dot(rate) < Self::bound(settings, p)
-            {
+            let near = p.virtual_distance(offset) < settings.safety_distance;
+            if !self.active[i] && near && p.gradient.dot(rate) < Self::bound(settings, p, offset) {
                 self.active[i] = true;
                 added = true;
             }
@@ -134,6 +146,7 @@ impl AvoidanceLevel {
         &self,
         settings: &AvoidanceSettings,
         pairs: &Proximities<N>,
+        offset: &JointVector<N>,
         free: &[bool; N],
         level: &mut (SMatrix<f64, N, N>, SVector<f64, N>),
     ) {
@@ -141,18 +154,23 @@ impl AvoidanceLevel {
         for (_, p) in pairs.as_slice().iter().enumerate().filter(|(i, _)| self.active[*i]) {
             let Some(r) = rows.next() else { return };
             level.0.set_row(r, &p.gradient.transpose());
-            level.1[r] = Self::bound(settings, p);
+            level.1[r] = Self::bound(settings, p, offset);
         }
     }
 
     /// How far the held pairs reach inside half the safety distance [m] (the rows' task error).
-    pub fn intrusion<const N: usize>(&self, settings: &AvoidanceSettings, pairs: &Proximities<N>) -> f64 {
+    pub fn intrusion<const N: usize>(
+        &self,
+        settings: &AvoidanceSettings,
+        pairs: &Proximities<N>,
+        offset: &JointVector<N>,
+    ) -> f64 {
         pairs
             .as_slice()
             .iter()
             .enumerate()
             .filter(|(i, _)| self.active[*i])
-            .map(|(_, p)| (0.5 * settings.safety_distance - p.distance).max(0.0))
+            .map(|(_, p)| (0.5 * settings.safety_distance - p.virtual_distance(offset)).max(0.0))
             .fold(0.0, f64::max)
     }
 }

@@ -170,7 +170,8 @@ impl<const N: usize> ConstrainedManipulation<N> {
         let mut rate = self.hierarchical_rate(ctx, d, pull, (&limits, &avoid))?;
         for _ in 0..N {
             let joints = limits.activate_violations(&self.model, &self.config.joint_limits, &ctx.q_v, &ctx.q, &rate);
-            let pairs = avoid.activate_violations(&self.config.avoidance, &ctx.proximities, &rate);
+            let offset = ctx.q_v - ctx.q;
+            let pairs = avoid.activate_violations(&self.config.avoidance, &ctx.proximities, &offset, &rate);
             if !joints && !pairs {
                 break;
             }
@@ -213,10 +214,11 @@ impl<const N: usize> ConstrainedManipulation<N> {
         };
         let intrusion = limits
             .intrusion(&self.model, &cfg.joint_limits, &ctx.q_v, &ctx.q)
-            .max(avoid.intrusion(&cfg.avoidance, &ctx.proximities));
+            .max(avoid.intrusion(&cfg.avoidance, &ctx.proximities, &(ctx.q_v - ctx.q)));
         if limits.any() || avoid.any() {
             let mut level = limits.level();
-            avoid.fill(&cfg.avoidance, &ctx.proximities, &limits.held().map(|h| !h), &mut level);
+            let free = limits.held().map(|h| !h);
+            avoid.fill(&cfg.avoidance, &ctx.proximities, &(ctx.q_v - ctx.q), &free, &mut level);
             stack.push_level(&level.0, &level.1, intrusion)?;
         } else {
             stack.skip_level();
