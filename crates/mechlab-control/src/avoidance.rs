@@ -19,6 +19,11 @@ use nalgebra::{SMatrix, SVector};
 
 use mechlab_kinematics::JointVector;
 
+/// A pair whose distance the joints move by less than this [m/rad] is not held: the
+/// arm cannot open it (a link that turns about its own axis, an object that comes
+/// at a link the joints do not move), and its row would ask for unbounded rates.
+pub const MIN_GRADIENT: f64 = 0.05;
+
 /// The most pairs the world hands in per tick (the nearest ones).
 pub const MAX_PROXIMITIES: usize = 8;
 
@@ -131,7 +136,7 @@ impl AvoidanceLevel {
         }
         let mut added = false;
         for (i, p) in pairs.as_slice().iter().enumerate() {
-            let near = p.virtual_distance(offset) < settings.safety_distance;
+            let near = p.virtual_distance(offset) < settings.safety_distance && p.gradient.norm() >= MIN_GRADIENT;
             if !self.active[i] && near && p.gradient.dot(rate) < Self::bound(settings, p, offset) {
                 self.active[i] = true;
                 added = true;
