@@ -331,6 +331,19 @@ fn vector(v: &Vector3<f64>, digits: usize) -> String {
     )
 }
 
+/// The furniture beyond the mechanism's own frame ([`super::furniture`]): a wall
+/// beside a door hinged at its left or right.
+fn furniture_text(rng: &mut SplitMix64, m: &Mechanism, g: &Geometry) -> String {
+    match (m.hinge, g.hinge) {
+        (Hinge::Left | Hinge::Right, Some(hinge)) if m.revolute() => {
+            let toward = hinge - g.handle;
+            let side = (toward - Vector3::z() * toward.z).normalize();
+            super::furniture::side_wall(rng, &g.handle, &hinge, &g.normal, &side)
+        }
+        _ => String::new(),
+    }
+}
+
 /// The scene file's text. It has no `initial_q`: the workbench chooses the start.
 fn scene_text(header: &str, name: &str, m: &Mechanism, g: &Geometry) -> String {
     let mut t = String::new();
@@ -441,6 +454,7 @@ fn place_scene<const N: usize>(
     file: &Path,
 ) -> Option<Placed> {
     let mut rng = SplitMix64::stream(seed, index as u64);
+    let mut furniture = super::furniture::stream(seed, index);
     let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
     let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
     let path_options = PathOptions {
@@ -452,7 +466,7 @@ fn place_scene<const N: usize>(
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        let text = scene_text(&head, &name, &mechanism, &g);
+        let text = scene_text(&head, &name, &mechanism, &g) + &furniture_text(&mut furniture, &mechanism, &g);
         // The same validation `check` does (start pose and opening path included), then
         // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)

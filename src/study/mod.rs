@@ -8,6 +8,7 @@
 pub mod claims;
 pub mod compare;
 pub mod failures;
+pub mod furniture;
 pub mod generate;
 pub mod merge;
 pub mod paired;
