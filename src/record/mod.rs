@@ -8,6 +8,7 @@
 //! show the whole run, with the time cursor at the end. Timelines: `sim_time` (simulated
 //! seconds) and the `step` sequence. The recorder only reads the run.
 
+mod contacts;
 mod ending;
 mod layout;
 mod plots;
@@ -199,6 +200,8 @@ pub struct Recorder<const N: usize> {
     frame_plots: PlotBuffer,
     frames: FrameBuffer,
     handle_path: HandlePath,
+    /// Whether the last 3D frame drew contacts.
+    contacts_shown: bool,
     /// The newest 3D state not yet logged, with its step count and sample (none at the start).
     pending: Option<(u64, Frame, Option<StepSample<N>>)>,
     /// Whether the mechanism turns (its opening is shown in degrees).
@@ -253,6 +256,7 @@ impl<const N: usize> Recorder<N> {
             frame_plots: PlotBuffer::new(Cadence::WithFrames),
             frames: FrameBuffer::default(),
             handle_path: HandlePath::default(),
+            contacts_shown: false,
             pending: None,
             revolute: matches!(setup.scene.mechanism.kind, MechanismKind::Revolute { .. }),
         }
@@ -282,6 +286,7 @@ impl<const N: usize> Recorder<N> {
             self.frames.send(stream, &self.moving).map_err(io_error)?;
         }
         set_time(stream, t, steps);
+        contacts::log_frame(stream, &frame.contacts, &mut self.contacts_shown).map_err(io_error)?;
         self.handle_path.log(stream).map_err(io_error)
     }
 }
@@ -322,6 +327,7 @@ impl<const N: usize> Observer<N> for Recorder<N> {
         let stream = open(&self.stream)?;
         let collision = ArmShapes::new(&setup.robot).map_err(io_error)?;
         scene::log_static(stream, &setup.robot, &collision, &setup.scene.mechanism, world).map_err(io_error)?;
+        contacts::log_environment(stream, &setup.scene).map_err(io_error)?;
         self.handle_path.extend(world.mechanism_state().handle);
         self.pending = Some((0, Frame::capture(world, &self.robot, None), None));
         self.record_pending_frame()

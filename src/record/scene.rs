@@ -184,7 +184,7 @@ pub fn shape_entities<const N: usize>(robot: &RobotModel<N>) -> (Vec<EntityPath>
 }
 
 /// One visual shape, placed by a static transform in its link's frame.
-fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> RecordingStreamResult<()> {
+pub(super) fn log_shape(stream: &RecordingStream, path: &EntityPath, shape: &Shape) -> RecordingStreamResult<()> {
     stream.log_static(path.clone(), &transform(&shape.origin))?;
     let color = shape.color.map_or(DEFAULT_LINK_COLOR, rgba);
     let solid = FillMode::Solid;
@@ -248,7 +248,7 @@ fn vertex_normals(vertices: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f32; 3]
 }
 
 /// One collision shape as the edges of its triangles, in its link's frame.
-fn log_collision(stream: &RecordingStream, path: &EntityPath, shape: &PlacedShape) -> RecordingStreamResult<()> {
+pub(super) fn log_collision(stream: &RecordingStream, path: &EntityPath, shape: &PlacedShape) -> RecordingStreamResult<()> {
     let (vertices, triangles) = surface(shape);
     let mut edges: Vec<[u32; 2]> = triangles
         .iter()
@@ -394,6 +394,8 @@ pub struct Frame {
     poses: Vec<Isometry3<f64>>,
     /// The [`ARROWS`], to scale; none before the first step.
     arrows: Option<[Arrow; 4]>,
+    /// The arm's contact points and the forces on it there.
+    pub contacts: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Frame {
@@ -417,6 +419,7 @@ impl Frame {
                 ]
                 .map(ending_at_handle)
             }),
+            contacts: world.contact_points(),
         }
     }
 }
