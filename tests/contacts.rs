@@ -6,7 +6,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{mechlab, root, scratch, seven, setup};
+use common::{mechlab, root, scratch, setup, seven};
 use mechlab::commands::prepare;
 use mechlab::control::{ControlError, Controller, Diagnostics, Measurement};
 use mechlab::robot::{JointVector, forward_kinematics};
@@ -133,7 +133,10 @@ fn adjacent_links_and_the_grasped_handle_never_report_contacts() {
         let (a, b) = (&arm.links[i][0], &arm.links[i + 1][0]);
         parry3d_touch(&(links[i] * a.pose), a, &(links[i + 1] * b.pose), b)
     };
-    assert!((1..6).all(touching), "adjacent link shapes should touch at their joints");
+    assert!(
+        (1..6).all(touching),
+        "adjacent link shapes should touch at their joints"
+    );
 
     let mut run = Run::new(&s);
     loop {
@@ -184,7 +187,9 @@ fn a_start_pose_inside_a_wall_is_refused_naming_the_link_and_the_wall() {
         "{stderr}"
     );
     // Without the seed, every start that reaches the handle passes through the wall.
-    let text = std::fs::read_to_string(&scene).unwrap().replace("initial_q = ", "# initial_q = ");
+    let text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("initial_q = ", "# initial_q = ");
     let unseeded = scratch("start_inside_wall").join("unseeded.toml");
     std::fs::write(&unseeded, text).unwrap();
     let (code, _, stderr) = mechlab(&["check", unseeded.to_str().unwrap()]);

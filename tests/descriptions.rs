@@ -101,13 +101,24 @@ fn summary_without_timing(stdout: &str) -> serde_json::Value {
 
 #[test]
 fn mesh_arm_opens_the_drawer_exactly_as_the_lwr_does() {
-    // Same kinematics and masses as the bundled LWR: the meshes change nothing in the physics.
+    // Same kinematics and masses as the bundled LWR: the meshes change nothing in the
+    // physics but the collision shapes, whose distances the avoidance would see.
     let packages = packages();
     let ros = [("ROS_PACKAGE_PATH", Some(packages.as_str()))];
-    let (code, meshes, stderr) = mechlab_with_env(&["run", &scene_arg("mesh_arm_drawer.toml"), "--json"], &ros);
+    let no_avoidance = "controller.collision_avoidance=false";
+    let (code, meshes, stderr) = mechlab_with_env(
+        &[
+            "run",
+            &scene_arg("mesh_arm_drawer.toml"),
+            "--json",
+            "--set",
+            no_avoidance,
+        ],
+        &ros,
+    );
     assert_eq!(code, 0, "{meshes}{stderr}");
     let lwr = root().join("scenes/drawer_vertical.toml").display().to_string();
-    let (code, primitives, stderr) = mechlab(&["run", &lwr, "--json"]);
+    let (code, primitives, stderr) = mechlab(&["run", &lwr, "--json", "--set", no_avoidance]);
     assert_eq!(code, 0, "{primitives}{stderr}");
     assert_eq!(summary_without_timing(&meshes), summary_without_timing(&primitives));
 }

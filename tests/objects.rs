@@ -187,7 +187,16 @@ fn v1_mechanisms_keep_their_mass_model() {
     let drawer = setup("drawer.toml", &[]).scene.mechanism;
     assert_eq!(drawer.com, drawer.handle);
     assert_eq!(drawer.inertia_tensor, Matrix3::identity() * (drawer.mass * 0.01));
-    assert!(drawer.links.is_empty());
+    // Its frame: the carcass and the moving part, boxes that collide but weigh nothing.
+    let names: Vec<&str> = drawer.links.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["frame", "part"]);
+    assert!(
+        setup("drawer.toml", &["mechanism.frame=false"])
+            .scene
+            .mechanism
+            .links
+            .is_empty()
+    );
     let door = setup("door.toml", &[]).scene.mechanism;
     // The door's 4 kg halfway to the handle 0.5 m from the hinge, m r^2 / 3 about the hinge.
     assert!(

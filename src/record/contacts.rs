@@ -42,7 +42,11 @@ pub fn log_environment(stream: &RecordingStream, scene: &Scene) -> RecordingStre
     for obstacle in obstacles.iter().filter(|o| !o.moving) {
         let path = named(COLLIDERS, &obstacle.name);
         for (k, shape) in obstacle.shapes.iter().enumerate() {
-            log_collision(stream, &path.join(&EntityPath::from(format!("shape_{k}").as_str())), shape)?;
+            log_collision(
+                stream,
+                &path.join(&EntityPath::from(format!("shape_{k}").as_str())),
+                shape,
+            )?;
         }
     }
     Ok(())

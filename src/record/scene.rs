@@ -248,7 +248,11 @@ fn vertex_normals(vertices: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f32; 3]
 }
 
 /// One collision shape as the edges of its triangles, in its link's frame.
-pub(super) fn log_collision(stream: &RecordingStream, path: &EntityPath, shape: &PlacedShape) -> RecordingStreamResult<()> {
+pub(super) fn log_collision(
+    stream: &RecordingStream,
+    path: &EntityPath,
+    shape: &PlacedShape,
+) -> RecordingStreamResult<()> {
     let (vertices, triangles) = surface(shape);
     let mut edges: Vec<[u32; 2]> = triangles
         .iter()
@@ -317,7 +321,9 @@ fn log_mechanism<const N: usize>(
             .with_colors([FIXED_FRAME_COLOR])
             .with_radii([LINE_RADIUS]),
     )?;
-    if mechanism.links.is_empty() {
+    if mechanism.urdf.is_none() && !mechanism.links.is_empty() {
+        log_frame_boxes(stream, mechanism, &body)?;
+    } else if mechanism.links.is_empty() {
         stream.log_static(
             MECHANISM_FRAME,
             &cabinet.archetype(FIXED_FRAME_COLOR, FillMode::MajorWireframe),
@@ -338,6 +344,42 @@ fn log_mechanism<const N: usize>(
             .with_colors([HANDLE_COLOR])
             .with_fill_mode(FillMode::Solid),
     )
+}
+
+/// The frame and moving part of a mechanism given by its keys (`mechanism.frame`), each
+/// one set of boxes: the carcass under the fixed frame, the moving part under the
+/// moving body (in its frame `body` when closed).
+fn log_frame_boxes(
+    stream: &RecordingStream,
+    mechanism: &Mechanism,
+    body: &Isometry3<f64>,
+) -> RecordingStreamResult<()> {
+    for link in &mechanism.links {
+        let (path, frame) = if link.moving {
+            (MECHANISM_PART, body.inverse())
+        } else {
+            (MECHANISM_FRAME, Isometry3::identity())
+        };
+        let boxes: Vec<(Isometry3<f64>, Vector3<f64>, Color)> = link
+            .visuals
+            .iter()
+            .filter_map(|s| match s.geometry {
+                Geometry::Box { size } => Some((frame * s.origin, size, s.color.map_or(DEFAULT_LINK_COLOR, rgba))),
+                _ => None,
+            })
+            .collect();
+        stream.log_static(
+            path,
+            &Boxes3D::from_centers_and_sizes(
+                boxes.iter().map(|(p, ..)| f32x3(&p.translation.vector)),
+                boxes.iter().map(|(_, s, _)| f32x3(s)),
+            )
+            .with_quaternions(boxes.iter().map(|(p, ..)| quaternion(&p.rotation)))
+            .with_colors(boxes.iter().map(|(.., c)| *c))
+            .with_fill_mode(FillMode::Solid),
+        )?;
+    }
+    Ok(())
 }
 
 /// The links of an object from URDF: the moving ones under the moving part (in the

@@ -3,8 +3,8 @@
 use nalgebra::{Isometry3, Vector3};
 
 use crate::control::Diagnostics;
-use crate::sim::contacts::ContactSummary;
 use crate::robot::JointVector;
+use crate::sim::contacts::ContactSummary;
 
 /// Everything known about one control step (row `step` of the trace; its
 /// columns are [`Column`](super::Column)s).

@@ -237,13 +237,13 @@ impl Trace {
 /// The trace's column names for `joints` joints, written out as docs/commands.md gives them.
 pub fn trace_header(joints: usize) -> Vec<String> {
     let fixed = "tcp_x tcp_y tcp_z tcp_qw tcp_qx tcp_qy tcp_qz f_est_x f_est_y f_est_z f_meas_x f_meas_y \
-                 f_meas_z d_x d_y d_z tangent_x tangent_y tangent_z mech_pos mech_vel f_perp_est f_perp_meas";
+                 f_meas_z d_x d_y d_z tangent_x tangent_y tangent_z mech_pos mech_vel f_perp_est f_perp_meas contact_force";
     let mut header = vec!["t".to_string()];
     for prefix in ["q", "qv", "qd", "tau"] {
         header.extend((0..joints).map(|i| format!("{prefix}{i}")));
     }
     header.extend(fixed.split_whitespace().map(String::from));
-    assert_eq!(header.len(), 1 + 4 * joints + 23);
+    assert_eq!(header.len(), 1 + 4 * joints + 24);
     header
 }
 

@@ -70,11 +70,11 @@ impl<const N: usize> Proximities<N> {
             self.len += 1;
             return;
         }
-        let (farthest, _) = self
-            .items
-            .iter()
-            .enumerate()
-            .fold((0, f64::MIN), |best, (i, q)| if q.distance > best.1 { (i, q.distance) } else { best });
+        let (farthest, _) =
+            self.items.iter().enumerate().fold(
+                (0, f64::MIN),
+                |best, (i, q)| if q.distance > best.1 { (i, q.distance) } else { best },
+            );
         if p.distance < self.items[farthest].distance {
             self.items[farthest] = p;
         }

@@ -99,7 +99,11 @@ pub fn parry_shape(shape: &Shape, fixed: bool) -> Result<(SharedShape, Isometry3
 }
 
 /// The placed parry shapes of `shapes`, each given in the frame `frame` puts in the world.
-pub fn placed_shapes(shapes: &[Shape], frame: &Isometry3<f64>, fixed: bool) -> Result<Vec<PlacedShape>, (usize, String)> {
+pub fn placed_shapes(
+    shapes: &[Shape],
+    frame: &Isometry3<f64>,
+    fixed: bool,
+) -> Result<Vec<PlacedShape>, (usize, String)> {
     shapes
         .iter()
         .enumerate()
@@ -176,10 +180,15 @@ pub const MECHANISM_FRICTION: f64 = 0.5;
 /// Every object of `scene` an arm link may meet: the mechanism's links, then the environment.
 pub fn obstacles(scene: &Scene) -> Result<Vec<Obstacle>, (String, usize, String)> {
     let world = Isometry3::identity();
-    let mechanism = scene.mechanism.links.iter().filter(|l| !l.collisions.is_empty()).map(|link| {
-        let shapes = placed_shapes(&link.collisions, &world, !link.moving);
-        (link.name.clone(), shapes, link.moving, None)
-    });
+    let mechanism = scene
+        .mechanism
+        .links
+        .iter()
+        .filter(|l| !l.collisions.is_empty())
+        .map(|link| {
+            let shapes = placed_shapes(&link.collisions, &world, !link.moving);
+            (link.name.clone(), shapes, link.moving, None)
+        });
     let environment = scene.environment.iter().map(|object| {
         let shapes = placed_shapes(std::slice::from_ref(&object.shape), &world, true);
         (object.name.clone(), shapes, false, Some(object.friction))

@@ -98,9 +98,18 @@ fn carcass(center: Vector3<f64>, axes: &Matrix3<f64>, size: &FrameSize) -> Vec<S
     let d = size.depth;
     let middle = center - n * (0.5 * d);
     let boards = [
-        (center - n * (d + 0.5 * BOARD), Vector3::new(BOARD, w + 2.0 * BOARD, h + 2.0 * BOARD)),
-        (middle + u * (0.5 * (w + BOARD)), Vector3::new(d, BOARD, h + 2.0 * BOARD)),
-        (middle - u * (0.5 * (w + BOARD)), Vector3::new(d, BOARD, h + 2.0 * BOARD)),
+        (
+            center - n * (d + 0.5 * BOARD),
+            Vector3::new(BOARD, w + 2.0 * BOARD, h + 2.0 * BOARD),
+        ),
+        (
+            middle + u * (0.5 * (w + BOARD)),
+            Vector3::new(d, BOARD, h + 2.0 * BOARD),
+        ),
+        (
+            middle - u * (0.5 * (w + BOARD)),
+            Vector3::new(d, BOARD, h + 2.0 * BOARD),
+        ),
         (middle + v * (0.5 * (h + BOARD)), Vector3::new(d, w, BOARD)),
         (middle - v * (0.5 * (h + BOARD)), Vector3::new(d, w, BOARD)),
     ];

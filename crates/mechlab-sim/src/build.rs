@@ -225,4 +225,3 @@ pub(super) fn build_grasp(
         .impulse_joints
         .insert(tool, mechanism.body, builder.build(), true)
 }
-

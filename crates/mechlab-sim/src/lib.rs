@@ -8,8 +8,8 @@
 
 mod build;
 pub mod contacts;
-mod proximity;
 mod grasp;
+mod proximity;
 pub mod sensing;
 pub mod shapes;
 
@@ -22,10 +22,10 @@ use grasp::SlipContact;
 use mechlab_control::Measurement;
 use mechlab_control::avoidance::Proximities;
 use mechlab_robot::{JointVector, LinkPoses, RobotModel, forward_kinematics};
-use proximity::ProximityColliders;
 use mechlab_scene::Latch;
 use mechlab_scene::collide::{ArmShapes, Obstacle};
 use mechlab_scene::setup::Setup;
+use proximity::ProximityColliders;
 use sensing::Sensing;
 
 type RVector = rapier3d::math::Vector;

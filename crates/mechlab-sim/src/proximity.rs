@@ -28,7 +28,9 @@ fn point_rows<const N: usize>(
     link: usize,
     point: &Vector3<f64>,
 ) -> nalgebra::SMatrix<f64, 3, N> {
-    point_jacobian(robot, poses, link, point).fixed_rows::<3>(0).into_owned()
+    point_jacobian(robot, poses, link, point)
+        .fixed_rows::<3>(0)
+        .into_owned()
 }
 
 /// One pair's distance and gradient, if they lie within `safety` of each other.

@@ -42,7 +42,12 @@ fn shape_keys(s: &At, shape: EnvironmentShape, e: &EnvironmentFile) -> Result<()
             &[EnvironmentShape::Cylinder, EnvironmentShape::Sphere][..],
             "cylinder or sphere",
         ),
-        ("length", e.length.is_some(), &[EnvironmentShape::Cylinder][..], "cylinder"),
+        (
+            "length",
+            e.length.is_some(),
+            &[EnvironmentShape::Cylinder][..],
+            "cylinder",
+        ),
         ("path", e.path.is_some(), &[EnvironmentShape::Mesh][..], "mesh"),
         ("scale", e.scale.is_some(), &[EnvironmentShape::Mesh][..], "mesh"),
     ];

@@ -7,8 +7,8 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, Vector3};
 
 use super::{At, or};
 use crate::defaults::*;
-use crate::schema::keys::scope;
 use crate::furniture::{FrameSize, frame_links};
+use crate::schema::keys::scope;
 use crate::schema::values::{Choice, Flag, HingeSide, Number, Pair, Required, Text, Vec3};
 use crate::schema::{GraspFile, LatchFile, MechanismFile, ObjectFile, PrismaticFile, RevoluteFile, SlipFile};
 use crate::{Grasp, GraspKind, GraspSlip, Latch, Mechanism, MechanismKind, ObjectLink};
