@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use common::{mechlab, root, scratch, setup, seven};
 use mechlab::commands::prepare;
@@ -24,7 +24,7 @@ fn scene_with(test: &str, name: &str, extra: &str) -> PathBuf {
     path
 }
 
-fn prepared(path: &PathBuf, sets: &[&str]) -> Setup<7> {
+fn prepared(path: &Path, sets: &[&str]) -> Setup<7> {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
     seven(prepare(path, &overrides).unwrap())
 }
