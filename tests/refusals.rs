@@ -326,7 +326,7 @@ const NUMERIC_KEYS: &[(&str, &str, &[f64])] = &[
 /// the key named, what the reason says).
 /// The start pose's reachability is keyed on the handle; the default approach
 /// depends on the hinge.
-const RELATED_CHECKS: [(&str, &str, &str); 5] = [
+const RELATED_CHECKS: [(&str, &str, &str); 11] = [
     ("mechanism.hinge", "mechanism.handle", "from the hinge axis"),
     (
         "mechanism.hinge",
@@ -340,6 +340,13 @@ const RELATED_CHECKS: [(&str, &str, &str); 5] = [
     ),
     ("mechanism.axis", "stop.opening", "the tool cannot follow the opening"),
     ("mechanism.range", "stop.opening", "the least travel to the range end"),
+    // A mechanism's frame follows its axis, handle and size: the start may then lie in it.
+    ("mechanism.axis", "robot.initial_q", "intersects"),
+    ("mechanism.handle", "robot.initial_q", "intersects"),
+    ("mechanism.front_size", "robot.initial_q", "intersects"),
+    ("mechanism.frame_depth", "robot.initial_q", "intersects"),
+    ("mechanism.hinge", "robot.initial_q", "intersects"),
+    ("mechanism.range", "robot.initial_q", "intersects"),
 ];
 
 /// How a case ended: refused naming a key, or run to a summary with the bounds

@@ -90,7 +90,7 @@ fn bad_set_values_exit_2_naming_the_key() {
 
 fn trace_rows(path: &Path) -> Vec<csv::StringRecord> {
     let mut reader = csv::Reader::from_path(path).unwrap();
-    assert_eq!(reader.headers().unwrap().len(), 52);
+    assert_eq!(reader.headers().unwrap().len(), 53);
     reader.records().map(|r| r.expect("a well-formed row")).collect()
 }
 

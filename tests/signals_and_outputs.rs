@@ -519,7 +519,7 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
         let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
         let steps = summary["steps"].as_u64().unwrap();
         let mut reader = csv::Reader::from_path(&trace).unwrap();
-        assert_eq!(reader.headers().unwrap().len(), 52);
+        assert_eq!(reader.headers().unwrap().len(), 53);
         let rows = reader
             .records()
             .map(|r| r.expect("a complete row").len())

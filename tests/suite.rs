@@ -571,6 +571,7 @@ fn the_opening_path_check_names_where_the_arm_cannot_follow() {
             "mechanism.range=[0.0, 1.0]",
             "stop.opening=0.1",
             "grasp.approach=[0.0, 0.0, -1.0]",
+            "mechanism.frame=false",
         ],
     );
     let failure = follow_opening(&away.robot, &away.scene.mechanism, &away.q0, 1.0, &options).unwrap_err();
@@ -601,10 +602,12 @@ fn the_opening_path_check_names_where_the_arm_cannot_follow() {
 fn check_refuses_a_scene_whose_opening_leaves_the_workspace_naming_the_opening() {
     let path = scene("drawer_vertical.toml");
     let path = path.to_str().unwrap();
+    // Without its frame: a carcass 1.1 m deep behind the front would hold the arm's base.
     let away = [
         "mechanism.axis=[1.0, 0.0, 0.0]",
         "mechanism.range=[0.0, 1.0]",
         "grasp.approach=[0.0, 0.0, -1.0]",
+        "mechanism.frame=false",
     ];
     let mut args = vec!["run", path];
     for set in &away {

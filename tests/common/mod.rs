@@ -172,7 +172,7 @@ pub fn six_joint_setup(sets: &[&str]) -> Setup<6> {
 
 /// The columns of a study's `results.csv` after its leading keys: the `--json`
 /// fields (`wall_time_s` left out), then the run facts.
-pub const RESULT_FIELDS: [&str; 17] = [
+pub const RESULT_FIELDS: [&str; 21] = [
     "scene",
     "strategy",
     "outcome",
@@ -185,6 +185,10 @@ pub const RESULT_FIELDS: [&str; 17] = [
     "rms_f_perp_measured",
     "peak_force_measured",
     "rms_orientation_error",
+    "peak_contact_force",
+    "rms_contact_force",
+    "first_contact_time",
+    "first_contact",
     "run",
     "stiffness",
     "kappa",

@@ -310,7 +310,7 @@ mod tests {
 
     #[test]
     fn the_key_table_lists_exactly_the_keys_of_the_schema_types() {
-        let tables: [(&str, Option<&str>, Vec<&str>); 15] = [
+        let tables: [(&str, Option<&str>, Vec<&str>); 16] = [
             ("", None, names::<SceneFile>()),
             ("sim", None, names::<SimFile>()),
             ("robot", None, names::<RobotFile>()),
@@ -330,6 +330,7 @@ mod tests {
             ),
             ("stop", None, names::<StopFile>()),
             ("sensing", None, names::<SensingFile>()),
+            ("environment", None, names::<EnvironmentFile>()),
         ];
         assert!(
             SECTIONS.iter().all(|t| tables[0].2.contains(t)),
