@@ -326,7 +326,7 @@ const NUMERIC_KEYS: &[(&str, &str, &[f64])] = &[
 /// the key named, what the reason says).
 /// The start pose's reachability is keyed on the handle; the default approach
 /// depends on the hinge.
-const RELATED_CHECKS: [(&str, &str, &str); 11] = [
+const RELATED_CHECKS: [(&str, &str, &str); 12] = [
     ("mechanism.hinge", "mechanism.handle", "from the hinge axis"),
     (
         "mechanism.hinge",
@@ -347,6 +347,8 @@ const RELATED_CHECKS: [(&str, &str, &str); 11] = [
     ("mechanism.frame_depth", "robot.initial_q", "intersects"),
     ("mechanism.hinge", "robot.initial_q", "intersects"),
     ("mechanism.range", "robot.initial_q", "intersects"),
+    // The tool turned with another approach: an arm link may then lie in the moving part.
+    ("grasp.approach", "robot.initial_q", "intersects"),
 ];
 
 /// How a case ended: refused naming a key, or run to a summary with the bounds

@@ -206,7 +206,7 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
     let steps = summary["steps"].as_u64().unwrap();
     assert!(steps > 0);
     assert_eq!(rows.len() as u64, steps, "the trace stops short of the last step");
-    assert!(rows.iter().all(|r| r.len() == 52));
+    assert!(rows.iter().all(|r| r.len() == 53));
     let sim_time = summary["sim_time"].as_f64().unwrap();
     assert!((sim_time - steps as f64 * 1e-4).abs() < 1e-9, "{summary}");
     assert_recording_complete(&rrd, steps, "aborted: interrupted by the user");

@@ -525,7 +525,7 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
             .map(|r| r.expect("a complete row").len())
             .collect::<Vec<_>>();
         assert_eq!(rows.len() as u64, steps, "{signal} after {delay:?}");
-        assert!(rows.iter().all(|n| *n == 52));
+        assert!(rows.iter().all(|n| *n == 53));
         let chunks = recording_chunks(decode_file(&rrd));
         assert_eq!(scalar_series(&chunks, "/plots/f_perp/measured").len() as u64, steps);
         let events = event_texts(&chunks);
