@@ -22,6 +22,7 @@ pub enum Column {
     FPerpEst,
     FPerpMeas,
     FPerpSensed,
+    ContactForce,
 }
 
 /// Suffixes of the tool pose's columns.
@@ -31,7 +32,7 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 
 impl Column {
     /// Every group, in the trace's order.
-    pub const ALL: [Column; 15] = [
+    pub const ALL: [Column; 16] = [
         Column::T,
         Column::Q,
         Column::Qv,
@@ -47,6 +48,7 @@ impl Column {
         Column::FPerpEst,
         Column::FPerpMeas,
         Column::FPerpSensed,
+        Column::ContactForce,
     ];
 
     /// The group's name: a scalar column's own, else the prefix of its columns.
@@ -67,6 +69,7 @@ impl Column {
             Column::FPerpEst => "f_perp_est",
             Column::FPerpMeas => "f_perp_meas",
             Column::FPerpSensed => "f_perp_sensed",
+            Column::ContactForce => "contact_force",
         }
     }
 
@@ -114,6 +117,7 @@ impl Column {
             Column::FPerpEst => s.f_perp_est,
             Column::FPerpMeas => s.f_perp_meas,
             Column::FPerpSensed => s.f_perp_sensed,
+            Column::ContactForce => s.contacts.total,
         };
         out.push(scalar);
     }

@@ -4,6 +4,7 @@ use nalgebra::{Isometry3, Vector3};
 
 use crate::control::Diagnostics;
 use crate::robot::JointVector;
+use crate::sim::contacts::ContactSummary;
 
 /// Everything known about one control step (row `step` of the trace; its
 /// columns are [`Column`](super::Column)s).
@@ -40,6 +41,8 @@ pub struct StepSample<const N: usize> {
     pub f_perp_meas: f64,
     pub f_perp_sensed: f64,
     pub diagnostics: Diagnostics,
+    /// The arm's contacts over this step (ground truth).
+    pub contacts: ContactSummary,
 }
 
 /// Magnitude of the part of `force` orthogonal to the unit `tangent`.

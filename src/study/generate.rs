@@ -10,7 +10,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -29,7 +29,7 @@ mod draw;
 mod text;
 
 use cabinet::cabinet_urdf;
-use draw::{Mechanism, Placement, geometry};
+use draw::{Geometry, Hinge, Mechanism, Placement, geometry};
 use text::{header, scene_text};
 
 /// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
@@ -136,6 +136,19 @@ impl TryFrom<String> for Class {
     }
 }
 
+/// The furniture beyond the mechanism's own frame ([`super::furniture`]): a wall
+/// beside a door hinged at its left or right.
+fn furniture_text(rng: &mut SplitMix64, m: &Mechanism, g: &Geometry) -> String {
+    match (m.hinge, g.hinge) {
+        (Hinge::Left | Hinge::Right, Some(hinge)) if m.revolute() => {
+            let toward = hinge - g.handle;
+            let side = (toward - Vector3::z() * toward.z).normalize();
+            super::furniture::side_wall(rng, &g.handle, &hinge, &g.normal, &side)
+        }
+        _ => String::new(),
+    }
+}
+
 /// A placed scene: its file text, how many placements were drawn, and the name of
 /// the cabinet URDF written beside it (if its mechanism is one).
 struct Placed {
@@ -154,6 +167,7 @@ fn place_scene<const N: usize>(
     file: &Path,
 ) -> std::io::Result<Option<Placed>> {
     let mut rng = SplitMix64::stream(seed, index as u64);
+    let mut furniture = super::furniture::stream(seed, index);
     let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
     let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
     let urdf = if mechanism.cabinet {
@@ -172,7 +186,8 @@ fn place_scene<const N: usize>(
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        let text = scene_text(&head, &name, &mechanism, &g, urdf.as_deref());
+        let text = scene_text(&head, &name, &mechanism, &g, urdf.as_deref())
+            + &furniture_text(&mut furniture, &mechanism, &g);
         // The same validation `check` does (start pose and opening path included), then
         // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)

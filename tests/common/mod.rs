@@ -172,7 +172,7 @@ pub fn six_joint_setup(sets: &[&str]) -> Setup<6> {
 
 /// The columns of a study's `results.csv` after its leading keys: the `--json`
 /// fields (`wall_time_s` left out), then the run facts.
-pub const RESULT_FIELDS: [&str; 24] = [
+pub const RESULT_FIELDS: [&str; 28] = [
     "scene",
     "strategy",
     "outcome",
@@ -192,6 +192,10 @@ pub const RESULT_FIELDS: [&str; 24] = [
     "rms_handle_moment",
     "peak_handle_moment",
     "rms_orientation_error_virtual",
+    "peak_contact_force",
+    "rms_contact_force",
+    "first_contact_time",
+    "first_contact",
     "run",
     "stiffness",
     "kappa",

@@ -75,6 +75,7 @@ pub const KEYS: &[KeyDoc] = &[
     key("robot.tcp_rpy", Vector(DEFAULT_TCP_RPY)),
     key("robot.armature", Number(DEFAULT_ARMATURE)),
     key("robot.joint_friction", Number(DEFAULT_JOINT_FRICTION)),
+    key("robot.self_collision", Word("true")),
     kinded("mechanism.kind", GIVEN, Required),
     kinded("mechanism.axis", GIVEN, Required),
     kinded("mechanism.hinge", REVOLUTE, Required),
@@ -97,6 +98,9 @@ pub const KEYS: &[KeyDoc] = &[
     key("mechanism.latch.release", Required),
     key("mechanism.latch.engage", Required),
     kinded("mechanism.play", SLIDING, Number(DEFAULT_PLAY)),
+    kinded("mechanism.frame", GIVEN, Word("true")),
+    kinded("mechanism.front_size", GIVEN, Described),
+    kinded("mechanism.frame_depth", GIVEN, Described),
     key("grasp.kind", Word("rigid")),
     key("grasp.approach", Described),
     kinded("grasp.linear_stiffness", COMPLIANT, Required),
@@ -120,6 +124,8 @@ pub const KEYS: &[KeyDoc] = &[
     key("controller.blocked_pull", Number(DEFAULT_BLOCKED_PULL)),
     key("controller.blocked_lift_mass", Number(DEFAULT_BLOCKED_LIFT_MASS)),
     key("controller.min_speed", Number(DEFAULT_EXPLORATION_SPEED)),
+    key("controller.collision_avoidance", Word("true")),
+    key("controller.safety_distance", Number(DEFAULT_SAFETY_DISTANCE)),
     key("controller.estimator", Described),
     key("controller.estimator.kind", Word(values::VELOCITY_FILTER_ESTIMATOR)),
     key("controller.estimator.direction", Described),
@@ -132,10 +138,22 @@ pub const KEYS: &[KeyDoc] = &[
     key("stop.opening", Described),
     key("stop.opening_deg", Described),
     key("stop.max_force", Number(DEFAULT_MAX_FORCE)),
+    key("stop.max_contact_force", Number(DEFAULT_MAX_CONTACT_FORCE)),
     key("sensing.encoder_noise", Number(DEFAULT_ENCODER_NOISE)),
     key("sensing.encoder_resolution", Number(DEFAULT_ENCODER_RESOLUTION)),
     key("sensing.delay", Number(DEFAULT_SENSING_DELAY as f64)),
     key("sensing.seed", Number(DEFAULT_SEED as f64)),
+    key("environment", Described),
+    key("environment.name", Required),
+    key("environment.shape", Required),
+    key("environment.size", Described),
+    key("environment.radius", Described),
+    key("environment.length", Described),
+    key("environment.path", Described),
+    key("environment.scale", Vector([1.0; 3])),
+    key("environment.position", Vector([0.0; 3])),
+    key("environment.rpy", Vector([0.0; 3])),
+    key("environment.friction", Number(DEFAULT_ENVIRONMENT_FRICTION)),
 ];
 
 /// What a key of another kind is told, by the table and the kind it belongs to.
@@ -295,7 +313,7 @@ mod tests {
 
     #[test]
     fn the_key_table_lists_exactly_the_keys_of_the_schema_types() {
-        let tables: [(&str, Option<&str>, Vec<&str>); 15] = [
+        let tables: [(&str, Option<&str>, Vec<&str>); 16] = [
             ("", None, names::<SceneFile>()),
             ("sim", None, names::<SimFile>()),
             ("robot", None, names::<RobotFile>()),
@@ -315,6 +333,7 @@ mod tests {
             ),
             ("stop", None, names::<StopFile>()),
             ("sensing", None, names::<SensingFile>()),
+            ("environment", None, names::<EnvironmentFile>()),
         ];
         assert!(
             SECTIONS.iter().all(|t| tables[0].2.contains(t)),
