@@ -50,7 +50,7 @@ fn trace_json_and_check_follow_the_joint_count() {
         assert!(header.contains(&format!("{prefix}5").as_str()), "{header:?}");
         assert!(!header.contains(&format!("{prefix}6").as_str()), "{header:?}");
     }
-    assert_eq!(header.len(), 1 + 4 * 6 + 24);
+    assert_eq!(header.len(), 1 + 4 * 6 + 25);
     assert!(text.lines().skip(1).all(|row| row.split(',').count() == header.len()));
 
     let (code, stdout, _) = mechlab(&["check", scene.to_str().unwrap()]);

@@ -162,9 +162,11 @@ fn parry3d_touch(
 #[test]
 fn the_wrist_turning_into_the_forearm_ends_with_contact_without_avoidance_and_opens_with_it() {
     // The cabinet door's opening turns the tool about the handle until link 7 meets
-    // link 5 (the rigid grasp makes the tool turn with the door).
+    // link 5 (the rigid grasp makes the tool turn with the door); the posture task
+    // keeps that contact near 60 N, so the stop here is at 30 N.
+    let stop = "stop.max_contact_force=30";
     let without = run(
-        &setup("cabinet_door.toml", &["controller.collision_avoidance=false"]),
+        &setup("cabinet_door.toml", &["controller.collision_avoidance=false", stop]),
         &mut NoObserver,
         None,
     )
@@ -172,7 +174,7 @@ fn the_wrist_turning_into_the_forearm_ends_with_contact_without_avoidance_and_op
     assert_eq!(without.outcome, Outcome::Aborted, "{without:?}");
     let reason = without.abort_reason.clone().unwrap_or_default();
     assert!(reason.starts_with("contact: lwr_link_5 / lwr_link_7"), "{reason}");
-    let with = run(&setup("cabinet_door.toml", &[]), &mut NoObserver, None).unwrap();
+    let with = run(&setup("cabinet_door.toml", &[stop]), &mut NoObserver, None).unwrap();
     assert_eq!(with.outcome, Outcome::Opened, "{with:?}");
     assert_eq!(with.first_contact, None, "{with:?}");
 }

@@ -51,6 +51,7 @@ fn free_space(strategy: &str, lambda: f64, misalignment: f64) -> Setup<7> {
         "controller.kappa=1e-6".into(),
         "robot.joint_friction=0.0".into(),
         "mechanism.mass=0.001".into(),
+        "mechanism.frame=false".into(),
         "sensing={}".into(),
         TRUE_TANGENT.into(),
     ];

@@ -328,7 +328,7 @@ const NUMERIC_KEYS: &[(&str, &str, &[f64])] = &[
 /// the key named, what the reason says).
 /// The start pose's reachability is keyed on the handle; the default approach
 /// depends on the hinge.
-const RELATED_CHECKS: [(&str, &str, &str); 12] = [
+const RELATED_CHECKS: [(&str, &str, &str); 11] = [
     ("mechanism.hinge", "mechanism.handle", "from the hinge axis"),
     (
         "mechanism.hinge",
@@ -342,15 +342,15 @@ const RELATED_CHECKS: [(&str, &str, &str); 12] = [
     ),
     ("mechanism.axis", "stop.opening", "the tool cannot follow the opening"),
     ("mechanism.range", "stop.opening", "the least travel to the range end"),
-    // A mechanism's frame follows its axis, handle and size: the start may then lie in it.
-    ("mechanism.axis", "robot.initial_q", "intersects"),
-    ("mechanism.handle", "robot.initial_q", "intersects"),
-    ("mechanism.front_size", "robot.initial_q", "intersects"),
-    ("mechanism.frame_depth", "robot.initial_q", "intersects"),
-    ("mechanism.hinge", "robot.initial_q", "intersects"),
-    ("mechanism.range", "robot.initial_q", "intersects"),
+    // A mechanism's frame follows its axis, handle and size: every start may then lie
+    // in it (the seed's and the workbench's own, whose key the error names).
+    ("mechanism.axis", "mechanism.handle", "intersects"),
+    ("mechanism.front_size", "mechanism.handle", "intersects"),
+    ("mechanism.frame_depth", "mechanism.handle", "intersects"),
+    ("mechanism.hinge", "mechanism.handle", "intersects"),
+    ("mechanism.range", "mechanism.handle", "intersects"),
     // The tool turned with another approach: an arm link may then lie in the moving part.
-    ("grasp.approach", "robot.initial_q", "intersects"),
+    ("grasp.approach", "mechanism.handle", "intersects"),
 ];
 
 /// How a case ended: refused naming a key, or run to a summary with the bounds

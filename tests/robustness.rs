@@ -90,7 +90,7 @@ fn bad_set_values_exit_2_naming_the_key() {
 
 fn trace_rows(path: &Path) -> Vec<csv::StringRecord> {
     let mut reader = csv::Reader::from_path(path).unwrap();
-    assert_eq!(reader.headers().unwrap().len(), 53);
+    assert_eq!(reader.headers().unwrap().len(), 54);
     reader.records().map(|r| r.expect("a well-formed row")).collect()
 }
 
@@ -206,7 +206,7 @@ fn ctrl_c_ends_a_run_cleanly_with_exit_130() {
     let steps = summary["steps"].as_u64().unwrap();
     assert!(steps > 0);
     assert_eq!(rows.len() as u64, steps, "the trace stops short of the last step");
-    assert!(rows.iter().all(|r| r.len() == 53));
+    assert!(rows.iter().all(|r| r.len() == 54));
     let sim_time = summary["sim_time"].as_f64().unwrap();
     assert!((sim_time - steps as f64 * 1e-4).abs() < 1e-9, "{summary}");
     assert_recording_complete(&rrd, steps, "aborted: interrupted by the user");

@@ -519,13 +519,13 @@ fn signals_at_random_points_leave_complete_trace_and_recording() {
         let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
         let steps = summary["steps"].as_u64().unwrap();
         let mut reader = csv::Reader::from_path(&trace).unwrap();
-        assert_eq!(reader.headers().unwrap().len(), 53);
+        assert_eq!(reader.headers().unwrap().len(), 54);
         let rows = reader
             .records()
             .map(|r| r.expect("a complete row").len())
             .collect::<Vec<_>>();
         assert_eq!(rows.len() as u64, steps, "{signal} after {delay:?}");
-        assert!(rows.iter().all(|n| *n == 53));
+        assert!(rows.iter().all(|n| *n == 54));
         let chunks = recording_chunks(decode_file(&rrd));
         assert_eq!(scalar_series(&chunks, "/plots/f_perp/measured").len() as u64, steps);
         let events = event_texts(&chunks);

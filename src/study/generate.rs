@@ -186,8 +186,8 @@ fn place_scene<const N: usize>(
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        let text = scene_text(&head, &name, &mechanism, &g, urdf.as_deref())
-            + &furniture_text(&mut furniture, &mechanism, &g);
+        let text =
+            scene_text(&head, &name, &mechanism, &g, urdf.as_deref()) + &furniture_text(&mut furniture, &mechanism, &g);
         // The same validation `check` does (start pose and opening path included), then
         // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)

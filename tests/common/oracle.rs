@@ -244,7 +244,7 @@ pub fn trace_header(joints: usize) -> Vec<String> {
         header.extend((0..joints).map(|i| format!("{prefix}{i}")));
     }
     header.extend(fixed.split_whitespace().map(String::from));
-    assert_eq!(header.len(), 1 + 4 * joints + 24);
+    assert_eq!(header.len(), 1 + 4 * joints + 25);
     header
 }
 
