@@ -7,7 +7,9 @@ spring whose set point leads the tool by e along d; e grows while the tool is
 slower than ``SPEED`` and shrinks when it is faster (at most ``MAX_LEAD``). The
 spring's force becomes joint torques through J^T, and the joint impedance K
 yields them at q_v = q + K^-1 J^T f. Rotations are left free: a rigid grasp turns
-the tool with the handle. d starts at the scene's initial guess and follows the
+the tool with the handle. A joint spring towards the start pose, projected into the
+null space of J^T, keeps the arm's self-motion near that pose (without it the wrist
+bends until link 7 meets link 5). d starts at the scene's initial guess and follows the
 tool's velocity, low-pass filtered, once the tool moves.
 
     python examples/python/custom_controller.py [scenes/door.toml]
@@ -26,6 +28,7 @@ STIFFNESS = 400.0  # Cartesian spring [N/m]
 MAX_LEAD = 0.1  # the set point leads the tool by at most this [m]
 TIME_CONSTANT = 0.05  # low-pass of the tool velocity for d [s]
 MIN_SPEED = 0.005  # below this tool speed d is held [m/s]
+POSTURE_STIFFNESS = 10.0  # null-space joint spring towards the start pose [N m/rad]
 
 
 def open_mechanism(scene):
@@ -34,6 +37,7 @@ def open_mechanism(scene):
     d = sim.d
     velocity = np.zeros(3)
     lead = 0.0
+    start = sim.q.copy()
     while not sim.done:
         jacobian = sim.jacobian
         tool_velocity = jacobian[:3] @ sim.qd
@@ -42,7 +46,9 @@ def open_mechanism(scene):
             d = velocity / np.linalg.norm(velocity)
         lead = np.clip(lead + (SPEED - d @ tool_velocity) * dt, 0.0, MAX_LEAD)
         force = STIFFNESS * lead * d
-        sim.set_q_v(sim.q + (jacobian[:3].T @ force) / sim.stiffness)
+        nullspace = np.eye(len(start)) - jacobian.T @ np.linalg.pinv(jacobian.T)
+        torque = jacobian[:3].T @ force + nullspace @ (POSTURE_STIFFNESS * (start - sim.q))
+        sim.set_q_v(sim.q + torque / sim.stiffness)
         sim.step()
     return sim.summary()
 
