@@ -1,8 +1,9 @@
 <?xml version="1.0"?>
 <!-- KUKA LWR 4+ for mechlab: kinematics, limits and masses from shared/notes/lwr4-facts.md.
      Inertias are solid cylinders over each link (diagonal in the link frame, positive definite,
-     triangle inequality holds). Shapes are cylinders; the tool is a cylinder with a box gripper
-     whose tool point `tcp` lies 0.12 m beyond the flange along its z axis.
+     triangle inequality holds). Shapes are cylinders; the forearm (link 5) narrows below the
+     A5 housing, a cylinder across the A5 axis; the tool is the ISO 9409-1-A50 flange (63 mm)
+     with a box gripper whose tool point `tcp` lies 0.12 m beyond the flange along its z axis.
      Axis signs: positive A2, and positive A5 after a negative A3, lean the arm towards +x. -->
 <robot name="kuka_lwr4plus">
   <material name="orange"><color rgba="1.0 0.45 0.0 1"/></material>
@@ -90,13 +91,31 @@
       <inertia ixx="0.006644" ixy="0" ixz="0" iyy="0.006644" iyz="0" izz="0.003060"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.095" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.19"/></geometry>
+      <origin xyz="0 0 0.055" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.11"/></geometry>
+      <material name="orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.08"/></geometry>
+      <material name="orange"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.19" rpy="1.570796 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.095" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.19"/></geometry>
+      <origin xyz="0 0 0.055" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.11"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.08"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.19" rpy="1.570796 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
     </collision>
   </link>
   <link name="lwr_link_6">
@@ -123,7 +142,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 0.03" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <geometry><cylinder radius="0.0315" length="0.06"/></geometry>
       <material name="dark"/>
     </visual>
     <visual>
@@ -133,7 +152,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0.03" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <geometry><cylinder radius="0.0315" length="0.06"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 0.09" rpy="0 0 0"/>

@@ -3,7 +3,8 @@
 //! damping, spring, latch, size, travel) is drawn once and never re-drawn; its
 //! placement (where it stands, how it faces the arm, the grasp's approach) is
 //! re-drawn until the arm can put its tool on the handle and follow the whole
-//! opening within its joint limits ([`crate::reach::follow_opening`]). The
+//! opening within its joint limits ([`crate::reach::follow_opening`]), every link
+//! [`PATH_CLEARANCE`] away from the furniture and the swinging part. The
 //! distribution is in the README; each file's header comment names its draws.
 //! Scene i depends only on the seed, i and the classes, not on the count.
 
@@ -18,8 +19,9 @@ use crate::error::InputError;
 use crate::exit::{Exit, emit};
 use crate::files::{OutputListing, StagedDir};
 use crate::random::SplitMix64;
-use crate::reach::{PathOptions, follow_opening};
-use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
+use crate::reach::{PathFailure, PathOptions, PathProblem, PathReach, follow_opening_judged, mechanism_motion};
+use crate::robot::{AnyRobot, JointVector, RobotModel, forward_kinematics, robot_from_urdf};
+use crate::scene::collide::{ArmShapes, Obstacle, nearer_than, obstacles};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::{AnySetup, SKIP_PATH_CHECK};
 use crate::study::pipeline::StudyError;
@@ -46,6 +48,10 @@ pub const MAX_PLACEMENTS: usize = 2000;
 pub const LIMIT_MARGIN: f64 = 0.1;
 /// Along the whole opening the manipulability stays above this.
 pub const MIN_MANIPULABILITY: f64 = 0.01;
+/// Along the whole opening every arm link keeps this far from the mechanism's links
+/// (the moving ones carried by the opening) and the environment [m], the tool from
+/// all but the part it grasps.
+pub const PATH_CLEARANCE: f64 = 0.03;
 /// Height of the bundled LWR's shoulder (joints A1/A2) above its base [m].
 pub const SHOULDER_HEIGHT: f64 = 0.3105;
 /// Largest number of scenes in one call.
@@ -157,6 +163,27 @@ struct Placed {
     urdf: Option<String>,
 }
 
+/// The path check of a placement: from `q0` the tool follows `scene`'s opening with
+/// `options` and every arm link keeps [`PATH_CLEARANCE`] from `obstacles` (the scene's).
+pub fn placement_path<const N: usize>(
+    robot: &RobotModel<N>,
+    (arm, obstacles): (&ArmShapes, &[Obstacle]),
+    scene: &Scene,
+    q0: &JointVector<N>,
+    options: &PathOptions,
+) -> Result<PathReach, PathFailure> {
+    let clear = |x: f64, q: &JointVector<N>| {
+        let poses = forward_kinematics(robot, q);
+        let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+        let motion = mechanism_motion(&scene.mechanism, x);
+        match nearer_than::<N>(arm, &links, obstacles, &motion, PATH_CLEARANCE) {
+            Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
+            None => Ok(()),
+        }
+    };
+    follow_opening_judged(robot, &scene.mechanism, q0, scene.stop.opening, options, clear)
+}
+
 /// Draws scene `index` and places it; `None` if no placement in [`MAX_PLACEMENTS`] works.
 /// A cabinet's URDF is written beside `file` first (the placement check reads it).
 fn place_scene<const N: usize>(
@@ -182,6 +209,7 @@ fn place_scene<const N: usize>(
         min_manipulability: MIN_MANIPULABILITY,
         ..PathOptions::default()
     };
+    let arm = ArmShapes::new(robot).expect("the bundled arm's shapes are primitives");
     // The test-only switch keeps every placement whose handle the arm can reach.
     let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
     for attempt in 1..=MAX_PLACEMENTS {
@@ -198,7 +226,8 @@ fn place_scene<const N: usize>(
         let Ok(setup) = checked else { continue };
         let q0 = JointVector::<N>::from_column_slice(&setup.q0());
         let scene = setup.scene();
-        if bypassed || follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
+        let Ok(obstacles) = obstacles(scene) else { continue };
+        if bypassed || placement_path(robot, (&arm, &obstacles), scene, &q0, &path_options).is_ok() {
             return Ok(Some(Placed {
                 text,
                 attempts: attempt,

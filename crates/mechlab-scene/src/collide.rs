@@ -234,6 +234,40 @@ pub fn first_intersection<const N: usize>(
     None
 }
 
+/// The first moving arm link (index as in [`ArmShapes::links`]) that comes nearer than
+/// `clearance` [m] to an obstacle at the world link poses `link_poses` (base first),
+/// with the mechanism's moving links carried by `motion`, and that distance. The tool
+/// (the last link) is not judged against the moving part it grasps.
+pub fn nearer_than<const N: usize>(
+    arm: &ArmShapes,
+    link_poses: &[Isometry3<f64>],
+    obstacles: &[Obstacle],
+    motion: &Isometry3<f64>,
+    clearance: f64,
+) -> Option<(usize, f64)> {
+    for (i, (shapes, link)) in arm.links.iter().zip(link_poses).enumerate().skip(1) {
+        for obstacle in obstacles.iter().filter(|o| !(o.moving && i == N)) {
+            let carried = if obstacle.moving {
+                *motion
+            } else {
+                Isometry3::identity()
+            };
+            for a in shapes {
+                let pa = parry_pose(&(link * a.pose));
+                for b in &obstacle.shapes {
+                    let pb = parry_pose(&(carried * b.pose));
+                    if let Ok(d) = query::distance(&pa, a.shape.as_ref(), &pb, b.shape.as_ref())
+                        && (d.distance as f64) < clearance
+                    {
+                        return Some((i, d.distance as f64));
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

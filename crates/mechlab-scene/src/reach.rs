@@ -48,6 +48,8 @@ pub enum PathProblem {
     OutOfReach { position_error: f64, angle_error: f64 },
     /// The solution is too close to a singularity.
     Singular { manipulability: f64 },
+    /// Arm link `link` (1-based) passes `distance` [m] from an obstacle, nearer than allowed.
+    Clearance { link: usize, distance: f64 },
 }
 
 /// Where and why the opening path cannot be followed.
@@ -74,6 +76,9 @@ impl fmt::Display for PathFailure {
             ),
             PathProblem::Singular { manipulability } => {
                 write!(f, "the arm passes a singularity (manipulability {manipulability:.4})")
+            }
+            PathProblem::Clearance { link, distance } => {
+                write!(f, "link {link} passes {distance:.3} m from an obstacle")
             }
         }
     }
@@ -126,6 +131,19 @@ pub fn follow_opening<const N: usize>(
     opening: f64,
     options: &PathOptions,
 ) -> Result<PathReach, PathFailure> {
+    follow_opening_judged(robot, mechanism, q0, opening, options, |_, _| Ok(()))
+}
+
+/// [`follow_opening`], with `judge(x, q)` asked at every checked point (the start at
+/// x = 0 included): the path fails at the first point it refuses.
+pub fn follow_opening_judged<const N: usize>(
+    robot: &RobotModel<N>,
+    mechanism: &Mechanism,
+    q0: &JointVector<N>,
+    opening: f64,
+    options: &PathOptions,
+    mut judge: impl FnMut(f64, &JointVector<N>) -> Result<(), PathProblem>,
+) -> Result<PathReach, PathFailure> {
     let fail = |opening: f64, problem| Err(PathFailure { opening, problem });
     let start = forward_kinematics(robot, q0).tcp;
     let (mut margin, joint) = robot.least_limit_distance(q0);
@@ -135,6 +153,9 @@ pub fn follow_opening<const N: usize>(
     let mut lowest = manipulability(robot, q0);
     if lowest < options.min_manipulability {
         return fail(0.0, PathProblem::Singular { manipulability: lowest });
+    }
+    if let Err(problem) = judge(0.0, q0) {
+        return fail(0.0, problem);
     }
     let intervals = (handle_travel(mechanism, opening) / options.max_step).ceil().max(1.0) as usize;
     let ik_options = PoseIkOptions {
@@ -169,6 +190,9 @@ pub fn follow_opening<const N: usize>(
             return fail(x, PathProblem::Singular { manipulability: w });
         }
         lowest = lowest.min(w);
+        if let Err(problem) = judge(x, &q) {
+            return fail(x, problem);
+        }
     }
     Ok(PathReach {
         points: intervals + 1,

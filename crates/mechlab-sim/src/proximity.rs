@@ -76,8 +76,10 @@ pub fn proximities<const N: usize>(
             if moving && (grasped && i == N) {
                 continue;
             }
+            // The grasped part moves with the tool: its points follow the tool's Jacobian.
+            let carried = (moving && grasped).then_some(N);
             if let Some(b) = physics.colliders.get(hb)
-                && let Some(p) = pair((a, b), (i, None), robot, poses, safety)
+                && let Some(p) = pair((a, b), (i, carried), robot, poses, safety)
             {
                 found.push(p);
             }
