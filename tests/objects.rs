@@ -215,8 +215,7 @@ fn the_cabinet_drawer_and_door_open() {
         assert!(!s.scene.mechanism.links.is_empty(), "{name}: not from URDF");
         let summary = run(&s, &mut NoObserver, None).unwrap();
         assert_eq!(summary.outcome, Outcome::Opened, "{name}: {summary:?}");
-        // Peaks of 2.2 and 4.8 N, RMS f_perp of 0.54 and 0.84 N; the door's peak is
-        // where the collision-avoidance level keeps link 7 off link 5.
+        // Peaks of 2.2 and 2.9 N, RMS f_perp of 0.54 and 0.87 N.
         assert!(summary.peak_force_measured < 6.0, "{name}: {summary:?}");
         assert!(summary.rms_f_perp_measured < 1.2, "{name}: {summary:?}");
     }
@@ -231,8 +230,7 @@ fn a_fixed_estimate_on_the_cabinet_door_pushes_across_the_turning_tangent() {
     )
     .unwrap();
     let filtered = run(&setup("cabinet_door.toml", &[]), &mut NoObserver, None).unwrap();
-    // The pull along the first tangent grows as the door turns away from it (41 N
-    // against 4.8 N).
+    // The pull along the first tangent grows as the door turns away from it.
     assert!(
         fixed.peak_force_measured > 5.0 * filtered.peak_force_measured,
         "{fixed:?}\n{filtered:?}"

@@ -9,7 +9,7 @@ spring's force becomes joint torques through J^T, and the joint impedance K
 yields them at q_v = q + K^-1 J^T f. Rotations are left free: a rigid grasp turns
 the tool with the handle. A joint spring towards the start pose, projected into the
 null space of J^T, keeps the arm's self-motion near that pose (without it the wrist
-bends until link 7 meets link 5). d starts at the scene's initial guess and follows the
+bent until link 7 met link 5 of the LWR's earlier cylinder wrist). d starts at the scene's initial guess and follows the
 tool's velocity, low-pass filtered, once the tool moves.
 
     python examples/python/custom_controller.py [scenes/door.toml]

@@ -186,10 +186,10 @@ impl<const N: usize> World<N> {
         let arm = build_arm(&mut physics, robot, &setup.q0, &setup.armature, &setup.joint_friction);
         let mechanism = build_mechanism(&mut physics, &scene.mechanism);
         let bodies: Vec<RigidBodyHandle> = std::iter::once(arm.base).chain(arm.links).collect();
-        let proximity = ProximityColliders {
-            arm: contacts::add_arm(&mut physics, shapes, &bodies, scene.robot.self_collision),
-            obstacles: add_obstacles(&mut physics, obstacles, &mechanism),
-        };
+        let proximity = ProximityColliders::new(
+            contacts::add_arm(&mut physics, shapes, &bodies, scene.robot.self_collision),
+            add_obstacles(&mut physics, obstacles, &mechanism),
+        );
         let tcp = forward_kinematics(robot, &setup.q0).tcp;
         let tool = arm.links[N - 1];
         let slip = scene.grasp.slip.map(|slip| SlipContact::new(&slip, &scene.grasp.kind));

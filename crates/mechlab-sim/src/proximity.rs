@@ -3,8 +3,10 @@
 //! by parry3d contact queries within the safety distance, with the closest points'
 //! Jacobians at the measured configuration. Allocation-free.
 
+use std::cell::RefCell;
+
 use nalgebra::Vector3;
-use parry3d::bounding_volume::BoundingVolume;
+use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::query;
 use rapier3d::prelude::*;
 
@@ -19,6 +21,16 @@ pub struct ProximityColliders {
     pub arm: Vec<(ColliderHandle, usize)>,
     /// Each obstacle collider, and whether it belongs to the grasped moving part.
     pub obstacles: Vec<(ColliderHandle, bool)>,
+    /// Each arm collider's bounding box, then each obstacle's, refilled every tick
+    /// (the capacity is reserved once: no allocation).
+    boxes: RefCell<Vec<Aabb>>,
+}
+
+impl ProximityColliders {
+    pub fn new(arm: Vec<(ColliderHandle, usize)>, obstacles: Vec<(ColliderHandle, bool)>) -> Self {
+        let boxes = RefCell::new(Vec::with_capacity(arm.len() + obstacles.len()));
+        ProximityColliders { arm, obstacles, boxes }
+    }
 }
 
 /// The linear rows of the Jacobian of `point` on link `link` (none for the base).
@@ -33,16 +45,18 @@ fn point_rows<const N: usize>(
         .into_owned()
 }
 
-/// One pair's distance and gradient, if they lie within `safety` of each other.
+/// One pair's distance and gradient, if they lie within `safety` of each other;
+/// `boxes` are their bounding boxes, the first loosened by `safety`.
 fn pair<const N: usize>(
     bodies: (&Collider, &Collider),
+    boxes: (&Aabb, &Aabb),
     links: (usize, Option<usize>),
     robot: &RobotModel<N>,
     poses: &LinkPoses<N>,
     safety: f32,
 ) -> Option<Proximity<N>> {
     let (a, b) = bodies;
-    if !a.compute_aabb().loosened(safety).intersects(&b.compute_aabb()) {
+    if !boxes.0.intersects(boxes.1) {
         return None;
     }
     let contact = query::contact(a.position(), a.shape(), b.position(), b.shape(), safety).ok()??;
@@ -70,16 +84,22 @@ pub fn proximities<const N: usize>(
 ) -> Proximities<N> {
     let mut found = Proximities::default();
     let safety = safety as f32;
-    for &(ha, i) in colliders.arm.iter().filter(|(_, i)| *i > 0) {
+    let handles = colliders.arm.iter().map(|(h, _)| *h).chain(colliders.obstacles.iter().map(|(h, _)| *h));
+    let mut boxes = colliders.boxes.borrow_mut();
+    boxes.clear();
+    boxes.extend(handles.map(|h| physics.colliders.get(h).map_or_else(Aabb::new_invalid, |c| c.compute_aabb())));
+    let (arm_boxes, obstacle_boxes) = boxes.split_at(colliders.arm.len());
+    for (&(ha, i), box_a) in colliders.arm.iter().zip(arm_boxes).filter(|((_, i), _)| *i > 0) {
         let Some(a) = physics.colliders.get(ha) else { continue };
-        for &(hb, moving) in &colliders.obstacles {
+        let near_a = box_a.loosened(safety);
+        for (&(hb, moving), box_b) in colliders.obstacles.iter().zip(obstacle_boxes) {
             if moving && (grasped && i == N) {
                 continue;
             }
             // The grasped part moves with the tool: its points follow the tool's Jacobian.
             let carried = (moving && grasped).then_some(N);
             if let Some(b) = physics.colliders.get(hb)
-                && let Some(p) = pair((a, b), (i, carried), robot, poses, safety)
+                && let Some(p) = pair((a, b), (&near_a, box_b), (i, carried), robot, poses, safety)
             {
                 found.push(p);
             }
@@ -87,9 +107,9 @@ pub fn proximities<const N: usize>(
         if !self_collision {
             continue;
         }
-        for &(hb, j) in colliders.arm.iter().filter(|(_, j)| j + 1 < i) {
+        for (&(hb, j), box_b) in colliders.arm.iter().zip(arm_boxes).filter(|((_, j), _)| j + 1 < i) {
             if let Some(b) = physics.colliders.get(hb)
-                && let Some(p) = pair((a, b), (i, (j > 0).then_some(j)), robot, poses, safety)
+                && let Some(p) = pair((a, b), (&near_a, box_b), (i, (j > 0).then_some(j)), robot, poses, safety)
             {
                 found.push(p);
             }
