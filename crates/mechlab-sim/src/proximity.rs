@@ -84,10 +84,19 @@ pub fn proximities<const N: usize>(
 ) -> Proximities<N> {
     let mut found = Proximities::default();
     let safety = safety as f32;
-    let handles = colliders.arm.iter().map(|(h, _)| *h).chain(colliders.obstacles.iter().map(|(h, _)| *h));
+    let handles = colliders
+        .arm
+        .iter()
+        .map(|(h, _)| *h)
+        .chain(colliders.obstacles.iter().map(|(h, _)| *h));
     let mut boxes = colliders.boxes.borrow_mut();
     boxes.clear();
-    boxes.extend(handles.map(|h| physics.colliders.get(h).map_or_else(Aabb::new_invalid, |c| c.compute_aabb())));
+    boxes.extend(handles.map(|h| {
+        physics
+            .colliders
+            .get(h)
+            .map_or_else(Aabb::new_invalid, |c| c.compute_aabb())
+    }));
     let (arm_boxes, obstacle_boxes) = boxes.split_at(colliders.arm.len());
     for (&(ha, i), box_a) in colliders.arm.iter().zip(arm_boxes).filter(|((_, i), _)| *i > 0) {
         let Some(a) = physics.colliders.get(ha) else { continue };
@@ -109,7 +118,14 @@ pub fn proximities<const N: usize>(
         }
         for (&(hb, j), box_b) in colliders.arm.iter().zip(arm_boxes).filter(|((_, j), _)| j + 1 < i) {
             if let Some(b) = physics.colliders.get(hb)
-                && let Some(p) = pair((a, b), (&near_a, box_b), (i, (j > 0).then_some(j)), robot, poses, safety)
+                && let Some(p) = pair(
+                    (a, b),
+                    (&near_a, box_b),
+                    (i, (j > 0).then_some(j)),
+                    robot,
+                    poses,
+                    safety,
+                )
             {
                 found.push(p);
             }
