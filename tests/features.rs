@@ -90,8 +90,8 @@ fn near_a_singularity_the_damped_inverse_keeps_the_rates_at_its_bound() {
 
 #[test]
 fn the_joint_limit_level_keeps_q_v_off_the_limits_by_the_margin() {
-    // Without self-collision and its avoidance, which keep the wrist (joint 6) from
-    // bending as far as its margin here.
+    // Self-collision and its avoidance off: the joint-limit level alone holds the
+    // wrist (joint 6) here.
     let s = setup(
         "cabinet_door.toml",
         &["robot.self_collision=false", "controller.collision_avoidance=false"],
