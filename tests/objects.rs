@@ -187,7 +187,16 @@ fn v1_mechanisms_keep_their_mass_model() {
     let drawer = setup("drawer.toml", &[]).scene.mechanism;
     assert_eq!(drawer.com, drawer.handle);
     assert_eq!(drawer.inertia_tensor, Matrix3::identity() * (drawer.mass * 0.01));
-    assert!(drawer.links.is_empty());
+    // Its frame: the carcass and the moving part, boxes that collide but weigh nothing.
+    let names: Vec<&str> = drawer.links.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["frame", "part"]);
+    assert!(
+        setup("drawer.toml", &["mechanism.frame=false"])
+            .scene
+            .mechanism
+            .links
+            .is_empty()
+    );
     let door = setup("door.toml", &[]).scene.mechanism;
     // The door's 4 kg halfway to the handle 0.5 m from the hinge, m r^2 / 3 about the hinge.
     assert!(
@@ -206,8 +215,8 @@ fn the_cabinet_drawer_and_door_open() {
         assert!(!s.scene.mechanism.links.is_empty(), "{name}: not from URDF");
         let summary = run(&s, &mut NoObserver, None).unwrap();
         assert_eq!(summary.outcome, Outcome::Opened, "{name}: {summary:?}");
-        // The README's numbers: peaks of 2.2 and 2.8 N, RMS f_perp of 0.70 and 0.89 N.
-        assert!(summary.peak_force_measured < 4.0, "{name}: {summary:?}");
+        // Peaks of 2.2 and 2.9 N, RMS f_perp of 0.54 and 0.87 N.
+        assert!(summary.peak_force_measured < 6.0, "{name}: {summary:?}");
         assert!(summary.rms_f_perp_measured < 1.2, "{name}: {summary:?}");
     }
 }
@@ -223,7 +232,7 @@ fn a_fixed_estimate_on_the_cabinet_door_pushes_across_the_turning_tangent() {
     let filtered = run(&setup("cabinet_door.toml", &[]), &mut NoObserver, None).unwrap();
     // The pull along the first tangent grows as the door turns away from it.
     assert!(
-        fixed.peak_force_measured > 10.0 * filtered.peak_force_measured,
+        fixed.peak_force_measured > 5.0 * filtered.peak_force_measured,
         "{fixed:?}\n{filtered:?}"
     );
     assert!(

@@ -22,7 +22,8 @@ pub use state::{Sensed, State, StepReport, step};
 pub use summary::{End, Event, Outcome, Summary};
 
 use metrics::{
-    FinalProgress, GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce, Saturation,
+    ContactForce, FinalProgress, GraspForce, HandleMoment, LatchRelease, OrientationAccuracy, PerpendicularForce,
+    Saturation,
 };
 use stop::{Judged, rules};
 
@@ -31,6 +32,7 @@ use crate::control::strategy::build_controller;
 use crate::robot::JointVector;
 use crate::setup::{RunModel, Setup};
 use crate::sim::World;
+use crate::sim::contacts::{ArmContact, Owner};
 
 /// The metrics of a run and the state of its stop rules, fed every step.
 #[derive(Clone, Debug)]
@@ -39,6 +41,7 @@ pub struct Monitors<const N: usize> {
     orientation: OrientationAccuracy,
     grasp: GraspForce,
     moment: HandleMoment,
+    contact: ContactForce,
     saturation: Saturation<N>,
     latch: LatchRelease,
     progress: FinalProgress,
@@ -56,6 +59,7 @@ impl<const N: usize> Monitors<N> {
             ),
             grasp: GraspForce::new(model.force_window),
             moment: HandleMoment::new(model.force_window),
+            contact: ContactForce::new(model.force_window),
             saturation: Saturation::default(),
             latch: LatchRelease::new(scene.mechanism.latch.map(|l| l.engage)),
             progress: FinalProgress::default(),
@@ -76,6 +80,7 @@ impl<const N: usize> Monitors<N> {
         self.grasp.observe(sample);
         self.progress.observe(sample);
         self.moment.observe(sample);
+        self.contact.observe(sample);
         self.saturation.observe(&report.saturated);
         let event = self.latch.observe(state.sensed.mechanism.position);
         let judged = Judged {
@@ -83,6 +88,7 @@ impl<const N: usize> Monitors<N> {
             report,
             after: &state.sensed,
             grasp_force: self.grasp.current(),
+            contact_force: self.contact.current(),
             saturation: &self.saturation,
             progress: self.progress.at_end(),
             t: state.time(model.dt),
@@ -125,9 +131,23 @@ impl<const N: usize> Monitors<N> {
             start: model.setup.start.name(),
             final_speed,
             final_pull,
+            peak_contact_force: self.contact.peak(),
+            rms_contact_force: self.contact.rms(steps),
+            first_contact_time: self.contact.first().map(|(t, _)| t),
+            first_contact: self.contact.first().map(|(_, c)| contact_pair(model.setup, &c)),
             q0: model.setup.q0.iter().copied().collect(),
         }
     }
+}
+
+/// `"<link> / <object>"`: the arm link of `contact` and what it touches.
+pub fn contact_pair<const N: usize>(setup: &Setup<N>, contact: &ArmContact) -> String {
+    let links = setup.robot.links();
+    let other = match contact.other {
+        Owner::Link(j) => &links[j].name,
+        Owner::Object(k) => &setup.obstacle_names[k],
+    };
+    format!("{} / {other}", links[contact.link].name)
 }
 
 /// What [`Run::advance`] tells of a step.

@@ -3,14 +3,15 @@
 //! damping, spring, latch, size, travel) is drawn once and never re-drawn; its
 //! placement (where it stands, how it faces the arm, the grasp's approach) is
 //! re-drawn until the arm can put its tool on the handle and follow the whole
-//! opening within its joint limits ([`crate::reach::follow_opening`]). The
+//! opening within its joint limits ([`crate::reach::follow_opening`]), every link
+//! [`PATH_CLEARANCE`] away from the furniture and the swinging part. The
 //! distribution is in the README; each file's header comment names its draws.
 //! Scene i depends only on the seed, i and the classes, not on the count.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -18,8 +19,9 @@ use crate::error::InputError;
 use crate::exit::{Exit, emit};
 use crate::files::{OutputListing, StagedDir};
 use crate::random::SplitMix64;
-use crate::reach::{PathOptions, follow_opening};
-use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
+use crate::reach::{PathFailure, PathOptions, PathProblem, PathReach, follow_opening_judged, mechanism_motion};
+use crate::robot::{AnyRobot, JointVector, RobotModel, forward_kinematics, robot_from_urdf};
+use crate::scene::collide::{ArmShapes, Obstacle, nearer_than, obstacles};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
 use crate::setup::{AnySetup, SKIP_PATH_CHECK};
 use crate::study::pipeline::StudyError;
@@ -29,7 +31,7 @@ mod draw;
 mod text;
 
 use cabinet::cabinet_urdf;
-use draw::{Mechanism, Placement, geometry};
+use draw::{Geometry, Hinge, Mechanism, Placement, geometry};
 use text::{header, scene_text};
 
 /// The manifest of a generated folder: what `generate` refuses to overwrite unless present.
@@ -46,6 +48,10 @@ pub const MAX_PLACEMENTS: usize = 2000;
 pub const LIMIT_MARGIN: f64 = 0.1;
 /// Along the whole opening the manipulability stays above this.
 pub const MIN_MANIPULABILITY: f64 = 0.01;
+/// Along the whole opening every arm link keeps this far from the mechanism's links
+/// (the moving ones carried by the opening) and the environment [m], the tool from
+/// all but the part it grasps.
+pub const PATH_CLEARANCE: f64 = 0.03;
 /// Height of the bundled LWR's shoulder (joints A1/A2) above its base [m].
 pub const SHOULDER_HEIGHT: f64 = 0.3105;
 /// Largest number of scenes in one call.
@@ -136,12 +142,46 @@ impl TryFrom<String> for Class {
     }
 }
 
+/// The furniture beyond the mechanism's own frame ([`super::furniture`]): a wall
+/// beside a door hinged at its left or right.
+fn furniture_text(rng: &mut SplitMix64, m: &Mechanism, g: &Geometry) -> String {
+    match (m.hinge, g.hinge) {
+        (Hinge::Left | Hinge::Right, Some(hinge)) if m.revolute() => {
+            let toward = hinge - g.handle;
+            let side = (toward - Vector3::z() * toward.z).normalize();
+            super::furniture::side_wall(rng, &g.handle, &hinge, &g.normal, &side)
+        }
+        _ => String::new(),
+    }
+}
+
 /// A placed scene: its file text, how many placements were drawn, and the name of
 /// the cabinet URDF written beside it (if its mechanism is one).
 struct Placed {
     text: String,
     attempts: usize,
     urdf: Option<String>,
+}
+
+/// The path check of a placement: from `q0` the tool follows `scene`'s opening with
+/// `options` and every arm link keeps [`PATH_CLEARANCE`] from `obstacles` (the scene's).
+pub fn placement_path<const N: usize>(
+    robot: &RobotModel<N>,
+    (arm, obstacles): (&ArmShapes, &[Obstacle]),
+    scene: &Scene,
+    q0: &JointVector<N>,
+    options: &PathOptions,
+) -> Result<PathReach, PathFailure> {
+    let clear = |x: f64, q: &JointVector<N>| {
+        let poses = forward_kinematics(robot, q);
+        let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+        let motion = mechanism_motion(&scene.mechanism, x);
+        match nearer_than::<N>(arm, &links, obstacles, &motion, PATH_CLEARANCE) {
+            Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
+            None => Ok(()),
+        }
+    };
+    follow_opening_judged(robot, &scene.mechanism, q0, scene.stop.opening, options, clear)
 }
 
 /// Draws scene `index` and places it; `None` if no placement in [`MAX_PLACEMENTS`] works.
@@ -154,6 +194,7 @@ fn place_scene<const N: usize>(
     file: &Path,
 ) -> std::io::Result<Option<Placed>> {
     let mut rng = SplitMix64::stream(seed, index as u64);
+    let mut furniture = super::furniture::stream(seed, index);
     let mechanism = Mechanism::draw(kinds[index % kinds.len()], &mut rng);
     let name = format!("gen{seed}-{index:04}-{}", mechanism.class);
     let urdf = if mechanism.cabinet {
@@ -168,13 +209,15 @@ fn place_scene<const N: usize>(
         min_manipulability: MIN_MANIPULABILITY,
         ..PathOptions::default()
     };
+    let arm = ArmShapes::new(robot).expect("the bundled arm's shapes are primitives");
     // The test-only switch keeps every placement whose handle the arm can reach.
     let bypassed = std::env::var_os(SKIP_PATH_CHECK).is_some();
     for attempt in 1..=MAX_PLACEMENTS {
         let placement = Placement::draw(&mechanism, &mut rng);
         let g = geometry(&mechanism, &placement);
         let head = header(seed, index, &mechanism, &placement, &g, attempt);
-        let text = scene_text(&head, &name, &mechanism, &g, urdf.as_deref());
+        let text =
+            scene_text(&head, &name, &mechanism, &g, urdf.as_deref()) + &furniture_text(&mut furniture, &mechanism, &g);
         // The same validation `check` does (start pose and opening path included), then
         // the stricter margins of a placement along the path from the start it chose.
         let checked = parse_toml(file, &text)
@@ -183,7 +226,8 @@ fn place_scene<const N: usize>(
         let Ok(setup) = checked else { continue };
         let q0 = JointVector::<N>::from_column_slice(&setup.q0());
         let scene = setup.scene();
-        if bypassed || follow_opening(robot, &scene.mechanism, &q0, scene.stop.opening, &path_options).is_ok() {
+        let Ok(obstacles) = obstacles(scene) else { continue };
+        if bypassed || placement_path(robot, (&arm, &obstacles), scene, &q0, &path_options).is_ok() {
             return Ok(Some(Placed {
                 text,
                 attempts: attempt,

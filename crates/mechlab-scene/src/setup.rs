@@ -8,12 +8,14 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
+use crate::collide::{ArmShapes, Obstacle, first_intersection, obstacles};
 use crate::reach::{PathOptions, PathReach, follow_opening};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
     AnyRobot, ArmRequest, JointVector, LoadedArm, POSTURE_ZONE, PackagePath, RobotModel, StartCriteria, StartFailure,
-    ToolTarget, UrdfKey, UrdfProblem, arm_from_urdf, load_arm, resolve, rotation_from_rpy, start_candidates,
+    ToolTarget, UrdfKey, UrdfProblem, arm_from_urdf, forward_kinematics, load_arm, resolve, rotation_from_rpy,
+    start_candidates,
 };
 
 mod model;
@@ -45,6 +47,9 @@ pub struct Setup<const N: usize> {
     /// What was changed in the robot's description to make it usable (see
     /// [`mechlab_robot::LoadedArm`]).
     pub warnings: Vec<String>,
+    /// The names of the objects an arm link may touch, as indexed by the contacts
+    /// (the order of [`crate::collide::obstacles`]).
+    pub obstacle_names: Vec<String>,
 }
 
 /// Where the start pose came from.
@@ -226,6 +231,23 @@ fn start_error<const N: usize>(
     }
 }
 
+/// The arm's and the scene's collision shapes; a shape parry cannot build is an input
+/// error on the robot's URDF, the mechanism's, or the environment entry.
+fn collision_geometry<const N: usize>(
+    scene: &Scene,
+    robot: &RobotModel<N>,
+) -> Result<(ArmShapes, Vec<Obstacle>), InputError> {
+    let arm = ArmShapes::new(robot).map_err(|e| InputError::new(&scene.path, "robot.urdf", e.to_string()))?;
+    let obstacles = obstacles(scene).map_err(|(name, index, reason)| {
+        let key = match scene.environment.iter().position(|o| o.name == name) {
+            Some(i) => format!("environment[{i}]"),
+            None => "mechanism.urdf".to_string(),
+        };
+        InputError::new(&scene.path, key, format!("'{name}': collision shape {index}: {reason}"))
+    })?;
+    Ok((arm, obstacles))
+}
+
 impl<const N: usize> Setup<N> {
     /// Checks `scene`'s per-joint keys against `robot` and solves the start pose;
     /// `warnings` are the robot loader's.
@@ -253,7 +275,8 @@ impl<const N: usize> Setup<N> {
             Some(q) => Some(per_joint("robot.initial_q", q, false)?),
             None => None,
         };
-        let (q0, start, start_note, path) = choose_start(&scene, &robot, seed.as_ref())?;
+        let (arm_shapes, obstacles) = collision_geometry(&scene, &robot)?;
+        let (q0, start, start_note, path) = choose_start(&scene, &robot, seed.as_ref(), (&arm_shapes, &obstacles))?;
         Ok(Setup {
             scene,
             robot: Arc::new(robot),
@@ -265,6 +288,7 @@ impl<const N: usize> Setup<N> {
             start_note,
             path,
             warnings,
+            obstacle_names: obstacles.into_iter().map(|o| o.name).collect(),
         })
     }
 }
@@ -278,16 +302,17 @@ fn choose_start<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
     seed: Option<&JointVector<N>>,
+    geometry: Geometry,
 ) -> Result<(JointVector<N>, Start, Option<String>, PathReach), InputError> {
     let Some(seed) = seed else {
-        let (q0, path) = follow_from(scene, robot, None)?;
+        let (q0, path) = follow_from(scene, robot, None, geometry)?;
         return Ok((q0, Start::Chosen, None, path));
     };
-    let refused = match follow_from(scene, robot, Some(seed)) {
+    let refused = match follow_from(scene, robot, Some(seed), geometry) {
         Ok((q0, path)) => return Ok((q0, Start::Given, None, path)),
         Err(refused) => refused,
     };
-    let (q0, path) = follow_from(scene, robot, None).map_err(|e| {
+    let (q0, path) = follow_from(scene, robot, None, geometry).map_err(|e| {
         InputError::new(
             &scene.path,
             &e.key,
@@ -312,12 +337,16 @@ pub fn path_options(scene: &Scene) -> PathOptions {
 }
 
 /// With this environment variable set, a start from which the opening path check
-/// fails is used anyway (the best-ranked one): a test-only switch that measures
+/// fails is used anyway (the best-ranked one that intersects nothing): a test-only switch that measures
 /// whether the check refuses what the controller can do (`scripts/check_agreement.py`).
 pub const SKIP_PATH_CHECK: &str = "MECHLAB_SKIP_PATH_CHECK";
 
-/// The start pose from `seed` (or from the workbench's candidates without it) from
-/// which the tool follows the whole opening: the best-ranked one whose path keeps every
+/// The arm's collision shapes and the objects it must not start inside.
+type Geometry<'a> = (&'a ArmShapes, &'a [Obstacle]);
+
+/// The start pose from `seed` (or from the workbench's candidates without it) that
+/// intersects nothing and from which the tool follows the whole opening: the
+/// best-ranked one whose path keeps every
 /// joint `controller.joint_limit_margin` inside its limits and the manipulability above
 /// the posture task's zone; failing that, of those above that manipulability the one
 /// whose path keeps farthest from the limits, and failing that the best-ranked one.
@@ -327,6 +356,7 @@ fn follow_from<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
     seed: Option<&JointVector<N>>,
+    (arm_shapes, obstacles): Geometry,
 ) -> Result<(JointVector<N>, PathReach), InputError> {
     let target = ToolTarget {
         position: scene.mechanism.handle,
@@ -339,7 +369,16 @@ fn follow_from<const N: usize>(
     let comfortable = |path: &PathReach| path.manipulability >= POSTURE_ZONE.manipulability;
     let mut first_failure = None;
     let (mut first, mut widest) = (None, None);
+    let mut first_collision = None;
+    let mut first_free = None;
     for (q, _) in &candidates {
+        let poses = forward_kinematics(robot, q);
+        let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+        if let Some(hit) = first_intersection(robot, arm_shapes, &links, obstacles) {
+            first_collision.get_or_insert(hit);
+            continue;
+        }
+        first_free.get_or_insert(*q);
         match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
             Ok(path) if comfortable(&path) && path.limit_margin >= scene.controller.joint_limit_margin => {
                 return Ok((*q, path));
@@ -359,9 +398,20 @@ fn follow_from<const N: usize>(
     if let Some(start) = widest.or(first) {
         return Ok(start);
     }
-    let failure = first_failure.expect("at least one start was checked");
-    if std::env::var_os(SKIP_PATH_CHECK).is_some() {
-        let q = candidates[0].0;
+    let Some(failure) = first_failure else {
+        let (link, object) = first_collision.expect("at least one start was checked");
+        let (key, what) = if seed.is_some() {
+            ("robot.initial_q", "the start it leads to")
+        } else {
+            ("mechanism.handle", "every start that reaches the handle")
+        };
+        return Err(InputError::new(
+            &scene.path,
+            key,
+            format!("{what} intersects: link '{link}' is inside '{object}'"),
+        ));
+    };
+    if let (Some(q), Some(_)) = (first_free, std::env::var_os(SKIP_PATH_CHECK)) {
         let (limit_margin, _) = robot.least_limit_distance(&q);
         let manipulability = crate::reach::manipulability(robot, &q);
         return Ok((
