@@ -150,13 +150,20 @@ fn adjacent_links_and_the_grasped_handle_never_report_contacts() {
 #[test]
 fn a_door_whose_panel_sweeps_through_the_forearm_ends_with_contact_without_avoidance_and_opens_with_it() {
     let path = root().join("tests/contact_scenes/flap_sweeping_the_forearm.toml");
+    // Without avoidance link 4 meets the panel (93.5 N at the default stop): with a
+    // 50 N contact stop the run ends `contact:` naming that pair.
     let without = run(
-        &prepared(&path, &["controller.collision_avoidance=false"]),
+        &prepared(
+            &path,
+            &["controller.collision_avoidance=false", "stop.max_contact_force=50"],
+        ),
         &mut NoObserver,
         None,
     )
     .unwrap();
-    assert_ne!(without.outcome, Outcome::Opened, "{without:?}");
+    assert_eq!(without.outcome, Outcome::Aborted, "{without:?}");
+    let reason = without.abort_reason.as_deref().unwrap_or_default();
+    assert!(reason.starts_with("contact: lwr_link_4 / part"), "{without:?}");
     assert_eq!(
         without.first_contact.as_deref(),
         Some("lwr_link_4 / part"),

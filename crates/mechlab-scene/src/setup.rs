@@ -8,8 +8,8 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::collide::{ArmShapes, Obstacle, first_intersection, obstacles};
-use crate::reach::{PathOptions, PathReach, follow_opening};
+use crate::collide::{ArmShapes, Obstacle, first_intersection, nearer_than, obstacles};
+use crate::reach::{PathOptions, PathProblem, PathReach, follow_opening, follow_opening_judged, mechanism_motion};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
@@ -341,17 +341,41 @@ pub fn path_options(scene: &Scene) -> PathOptions {
 /// whether the check refuses what the controller can do (`scripts/check_agreement.py`).
 pub const SKIP_PATH_CHECK: &str = "MECHLAB_SKIP_PATH_CHECK";
 
+/// Of the starts whose path passes (in rank order, with whether the path keeps the
+/// safety distance from the obstacles), the one with the most room: among those that
+/// keep clear if any, the best-ranked whose path keeps every joint `margin` inside its
+/// limits and the manipulability at or above the posture task's zone; failing that,
+/// of those at or above that manipulability the one whose path keeps farthest from
+/// the limits; failing that, the best-ranked.
+fn roomiest<const N: usize>(
+    passed: &[(JointVector<N>, PathReach, bool)],
+    margin: f64,
+) -> Option<(JointVector<N>, PathReach)> {
+    let any_clear = passed.iter().any(|(_, _, clear)| *clear);
+    let pool = || passed.iter().filter(move |(_, _, clear)| *clear || !any_clear);
+    let conditioned = |path: &PathReach| path.manipulability >= POSTURE_ZONE.manipulability;
+    pool()
+        .find(|(_, path, _)| conditioned(path) && path.limit_margin >= margin)
+        .or_else(|| {
+            pool().filter(|(_, path, _)| conditioned(path)).fold(
+                None,
+                |widest: Option<&(JointVector<N>, PathReach, bool)>, c| match widest {
+                    Some(w) if w.1.limit_margin >= c.1.limit_margin => Some(w),
+                    _ => Some(c),
+                },
+            )
+        })
+        .or_else(|| pool().next())
+        .map(|(q, path, _)| (*q, *path))
+}
+
 /// The arm's collision shapes and the objects it must not start inside.
 type Geometry<'a> = (&'a ArmShapes, &'a [Obstacle]);
 
 /// The start pose from `seed` (or from the workbench's candidates without it) that
-/// intersects nothing and from which the tool follows the whole opening: the
-/// best-ranked one whose path keeps every
-/// joint `controller.joint_limit_margin` inside its limits and the manipulability above
-/// the posture task's zone; failing that, of those above that manipulability the one
-/// whose path keeps farthest from the limits, and failing that the best-ranked one.
-/// The path check's own bound is half the margin, and the run's q trails the path
-/// under load.
+/// intersects nothing and from which the tool follows the whole opening, the one of
+/// [`roomiest`]. The path check's own bound is half the joint-limit margin, and the
+/// run's q trails the path under load by the impedance's deflection.
 fn follow_from<const N: usize>(
     scene: &Scene,
     robot: &RobotModel<N>,
@@ -366,11 +390,12 @@ fn follow_from<const N: usize>(
     let candidates = start_candidates(robot, &target, seed, &criteria)
         .map_err(|failure| start_error(scene, robot, seed.is_some(), &criteria, &failure))?;
     let options = path_options(scene);
-    let comfortable = |path: &PathReach| path.manipulability >= POSTURE_ZONE.manipulability;
     let mut first_failure = None;
-    let (mut first, mut widest) = (None, None);
     let mut first_collision = None;
     let mut first_free = None;
+    // The candidates whose path passes, in rank order, and whether that path also keeps
+    // every link `controller.safety_distance` from the obstacles.
+    let mut passed = Vec::new();
     for (q, _) in &candidates {
         let poses = forward_kinematics(robot, q);
         let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
@@ -380,22 +405,26 @@ fn follow_from<const N: usize>(
         }
         first_free.get_or_insert(*q);
         match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
-            Ok(path) if comfortable(&path) && path.limit_margin >= scene.controller.joint_limit_margin => {
-                return Ok((*q, path));
-            }
             Ok(path) => {
-                first.get_or_insert((*q, path));
-                let wider = |(_, w): &(JointVector<N>, PathReach)| path.limit_margin > w.limit_margin;
-                if comfortable(&path) && widest.as_ref().is_none_or(wider) {
-                    widest = Some((*q, path));
-                }
+                let clear = |x: f64, q: &JointVector<N>| {
+                    let poses = forward_kinematics(robot, q);
+                    let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+                    let motion = mechanism_motion(&scene.mechanism, x);
+                    match nearer_than::<N>(arm_shapes, &links, obstacles, &motion, scene.controller.safety_distance) {
+                        Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
+                        None => Ok(()),
+                    }
+                };
+                let keeps_clear =
+                    follow_opening_judged(robot, &scene.mechanism, q, scene.stop.opening, &options, clear).is_ok();
+                passed.push((*q, path, keeps_clear));
             }
             Err(failure) => {
                 first_failure.get_or_insert(failure);
             }
         }
     }
-    if let Some(start) = widest.or(first) {
+    if let Some(start) = roomiest(&passed, scene.controller.joint_limit_margin) {
         return Ok(start);
     }
     let Some(failure) = first_failure else {
