@@ -19,11 +19,11 @@ use crate::error::InputError;
 use crate::exit::{Exit, emit};
 use crate::files::{OutputListing, StagedDir};
 use crate::random::SplitMix64;
-use crate::reach::{PathFailure, PathOptions, PathProblem, PathReach, follow_opening_judged, mechanism_motion};
-use crate::robot::{AnyRobot, JointVector, RobotModel, forward_kinematics, robot_from_urdf};
-use crate::scene::collide::{ArmShapes, Obstacle, nearer_than, obstacles};
+use crate::reach::{PathFailure, PathOptions, PathReach};
+use crate::robot::{AnyRobot, JointVector, RobotModel, robot_from_urdf};
+use crate::scene::collide::{ArmShapes, Obstacle, obstacles};
 use crate::scene::{BUNDLED_URDF, Scene, parse_toml};
-use crate::setup::{AnySetup, SKIP_PATH_CHECK};
+use crate::setup::{AnySetup, SKIP_PATH_CHECK, follow_opening_clear};
 use crate::study::pipeline::StudyError;
 
 mod cabinet;
@@ -167,21 +167,12 @@ struct Placed {
 /// `options` and every arm link keeps [`PATH_CLEARANCE`] from `obstacles` (the scene's).
 pub fn placement_path<const N: usize>(
     robot: &RobotModel<N>,
-    (arm, obstacles): (&ArmShapes, &[Obstacle]),
+    geometry: (&ArmShapes, &[Obstacle]),
     scene: &Scene,
     q0: &JointVector<N>,
     options: &PathOptions,
 ) -> Result<PathReach, PathFailure> {
-    let clear = |x: f64, q: &JointVector<N>| {
-        let poses = forward_kinematics(robot, q);
-        let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
-        let motion = mechanism_motion(&scene.mechanism, x);
-        match nearer_than::<N>(arm, &links, obstacles, &motion, PATH_CLEARANCE) {
-            Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
-            None => Ok(()),
-        }
-    };
-    follow_opening_judged(robot, &scene.mechanism, q0, scene.stop.opening, options, clear)
+    follow_opening_clear(robot, geometry, scene, q0, options, PATH_CLEARANCE)
 }
 
 /// Draws scene `index` and places it; `None` if no placement in [`MAX_PLACEMENTS`] works.

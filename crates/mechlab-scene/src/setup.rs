@@ -9,7 +9,9 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::collide::{ArmShapes, Obstacle, first_intersection, nearer_than, obstacles};
-use crate::reach::{PathOptions, PathProblem, PathReach, follow_opening, follow_opening_judged, mechanism_motion};
+use crate::reach::{
+    PathFailure, PathOptions, PathProblem, PathReach, follow_opening, follow_opening_judged, mechanism_motion,
+};
 use crate::{BUNDLED_URDF, Scene, UrdfSource};
 use mechlab_input::{InputError, rounded};
 use mechlab_robot::{
@@ -341,6 +343,28 @@ pub fn path_options(scene: &Scene) -> PathOptions {
 /// whether the check refuses what the controller can do (`scripts/check_agreement.py`).
 pub const SKIP_PATH_CHECK: &str = "MECHLAB_SKIP_PATH_CHECK";
 
+/// The path check from `q0` with every arm link also kept `clearance` [m] from the
+/// obstacles (the moving ones carried by the opening) at each checked point.
+pub fn follow_opening_clear<const N: usize>(
+    robot: &RobotModel<N>,
+    (arm, obstacles): Geometry,
+    scene: &Scene,
+    q0: &JointVector<N>,
+    options: &PathOptions,
+    clearance: f64,
+) -> Result<PathReach, PathFailure> {
+    let clear = |x: f64, q: &JointVector<N>| {
+        let poses = forward_kinematics(robot, q);
+        let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
+        let motion = mechanism_motion(&scene.mechanism, x);
+        match nearer_than::<N>(arm, &links, obstacles, &motion, clearance) {
+            Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
+            None => Ok(()),
+        }
+    };
+    follow_opening_judged(robot, &scene.mechanism, q0, scene.stop.opening, options, clear)
+}
+
 /// Of the starts whose path passes (in rank order, with whether the path keeps the
 /// safety distance from the obstacles), the one with the most room: among those that
 /// keep clear if any, the best-ranked whose path keeps every joint `margin` inside its
@@ -370,7 +394,7 @@ fn roomiest<const N: usize>(
 }
 
 /// The arm's collision shapes and the objects it must not start inside.
-type Geometry<'a> = (&'a ArmShapes, &'a [Obstacle]);
+pub type Geometry<'a> = (&'a ArmShapes, &'a [Obstacle]);
 
 /// The start pose from `seed` (or from the workbench's candidates without it) that
 /// intersects nothing and from which the tool follows the whole opening, the one of
@@ -406,17 +430,9 @@ fn follow_from<const N: usize>(
         first_free.get_or_insert(*q);
         match follow_opening(robot, &scene.mechanism, q, scene.stop.opening, &options) {
             Ok(path) => {
-                let clear = |x: f64, q: &JointVector<N>| {
-                    let poses = forward_kinematics(robot, q);
-                    let links: Vec<Isometry3<f64>> = std::iter::once(poses.base).chain(poses.moving).collect();
-                    let motion = mechanism_motion(&scene.mechanism, x);
-                    match nearer_than::<N>(arm_shapes, &links, obstacles, &motion, scene.controller.safety_distance) {
-                        Some((link, distance)) => Err(PathProblem::Clearance { link, distance }),
-                        None => Ok(()),
-                    }
-                };
-                let keeps_clear =
-                    follow_opening_judged(robot, &scene.mechanism, q, scene.stop.opening, &options, clear).is_ok();
+                let geometry = (arm_shapes, obstacles);
+                let clearance = scene.controller.safety_distance;
+                let keeps_clear = follow_opening_clear(robot, geometry, scene, q, &options, clearance).is_ok();
                 passed.push((*q, path, keeps_clear));
             }
             Err(failure) => {
