@@ -32,7 +32,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::hierarchy::RateBounds;
-use mechlab_kinematics::{JointVector, RobotModel};
+use mechlab_kinematics::{Joint, JointVector, RobotModel};
 
 /// How the joint-limit level works.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -121,9 +121,7 @@ impl<const N: usize> JointLimitLevel<N> {
             if self.active[i] || !model.is_limited(i) {
                 continue;
             }
-            let joint = &model.joints[i];
-            let fastest_up = settings.gain * (joint.upper - settings.margin - q_v[i].max(q[i]));
-            let fastest_down = settings.gain * (joint.lower + settings.margin - q_v[i].min(q[i]));
+            let (fastest_down, fastest_up) = fastest(&model.joints[i], settings, q_v[i], q[i]);
             // A bound rate below gain * margin: within the margin of the bound.
             let zone = settings.gain * settings.margin;
             let (bound, upper) = if rate[i] > fastest_up && fastest_up < zone {
@@ -164,8 +162,7 @@ impl<const N: usize> JointLimitLevel<N> {
                 bounds.upper[i] = joint.velocity;
                 bounds.lower[i] = -joint.velocity;
             }
-            let fastest_up = settings.gain * (joint.upper - settings.margin - q_v[i].max(q[i]));
-            let fastest_down = settings.gain * (joint.lower + settings.margin - q_v[i].min(q[i]));
+            let (fastest_down, fastest_up) = fastest(joint, settings, q_v[i], q[i]);
             if fastest_up < zone {
                 bounds.upper[i] = bounds.upper[i].min(fastest_up);
             }
@@ -194,6 +191,16 @@ impl<const N: usize> JointLimitLevel<N> {
             })
             .fold(0.0, f64::max)
     }
+}
+
+/// The most negative and the most positive rate the joint-limit level allows a joint
+/// at `q_v` (measured `q`): gain times the distance to the bound `margin` inside each
+/// limit, from whichever of q_v and q is nearer it.
+fn fastest(joint: &Joint, settings: &JointLimitSettings, q_v: f64, q: f64) -> (f64, f64) {
+    (
+        settings.gain * (joint.lower + settings.margin - q_v.min(q)),
+        settings.gain * (joint.upper - settings.margin - q_v.max(q)),
+    )
 }
 
 /// When the exploration counts as blocked.
